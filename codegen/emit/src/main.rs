@@ -1,0 +1,114 @@
+//! `flexdae-emit IR.json --out DIR`: write the robot crate `DIR/<name>/` from a
+//! model IR, then rewrite the registry crate `DIR/all-robots/` from every
+//! `DIR/*/robot.json`. Files are written to a temporary folder and moved into
+//! place, so a failure leaves the previous crate as it was.
+
+mod ir;
+mod robot_crate;
+mod straight_line;
+
+use robot_crate::{Entry, REGISTRY_DIR};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+fn usage() -> String {
+    "usage: flexdae-emit IR.json --out DIR".to_owned()
+}
+
+fn parse_args() -> Result<(PathBuf, PathBuf), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.as_slice() {
+        [ir, flag, out] if flag == "--out" => Ok((ir.into(), out.into())),
+        _ => Err(usage()),
+    }
+}
+
+/// Replace folder `target` by the files `files` (relative path, contents).
+fn write_crate(target: &Path, files: &[(&str, String)]) -> Result<(), String> {
+    let parent = target.parent().ok_or("target has no parent folder")?;
+    let name = target.file_name().ok_or("target has no name")?.to_string_lossy();
+    let staging = parent.join(format!(".{name}.staging"));
+    let old = parent.join(format!(".{name}.old"));
+    let io = |what: &str, p: &Path, e: std::io::Error| format!("{what} {}: {e}", p.display());
+    for stale in [&staging, &old] {
+        if stale.exists() {
+            fs::remove_dir_all(stale).map_err(|e| io("cannot remove", stale, e))?;
+        }
+    }
+    for (rel, contents) in files {
+        let path = staging.join(rel);
+        if let Some(dir) = path.parent() {
+            fs::create_dir_all(dir).map_err(|e| io("cannot create", dir, e))?;
+        }
+        fs::write(&path, contents).map_err(|e| io("cannot write", &path, e))?;
+    }
+    if target.exists() {
+        fs::rename(target, &old).map_err(|e| io("cannot move", target, e))?;
+    }
+    fs::rename(&staging, target).map_err(|e| io("cannot move", &staging, e))?;
+    if old.exists() {
+        fs::remove_dir_all(&old).map_err(|e| io("cannot remove", &old, e))?;
+    }
+    Ok(())
+}
+
+fn registry_entries(out: &Path) -> Result<Vec<Entry>, String> {
+    let mut entries = Vec::new();
+    let dir = fs::read_dir(out).map_err(|e| format!("cannot list {}: {e}", out.display()))?;
+    for item in dir {
+        let path = item.map_err(|e| e.to_string())?.path().join("robot.json");
+        if path.is_file() {
+            let text = fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            entries.push(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?);
+        }
+    }
+    entries.sort_by(|a: &Entry, b: &Entry| a.name.cmp(&b.name));
+    Ok(entries)
+}
+
+fn run() -> Result<(), String> {
+    let (ir_path, out) = parse_args()?;
+    let text = fs::read_to_string(&ir_path).map_err(|e| format!("{}: {e}", ir_path.display()))?;
+    let doc: ir::Document =
+        serde_json::from_str(&text).map_err(|e| format!("{}: not a model IR: {e}", ir_path.display()))?;
+    if doc.format != ir::FORMAT {
+        return Err(format!("{}: format '{}', expected '{}'", ir_path.display(), doc.format, ir::FORMAT));
+    }
+    let robot = &doc.robot;
+    let files = [
+        ("Cargo.toml", robot_crate::cargo_toml(robot)),
+        ("robot.json", robot_crate::registry_entry(robot)),
+        ("src/lib.rs", robot_crate::lib_rs(&doc)?),
+        ("src/functions.rs", robot_crate::functions_rs(&doc)?),
+    ];
+    fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    write_crate(&out.join(&robot.name), &files)?;
+
+    let entries = registry_entries(&out)?;
+    let registry = [
+        ("Cargo.toml", robot_crate::registry_cargo_toml(&entries)),
+        ("src/lib.rs", robot_crate::registry_lib_rs(&entries)?),
+    ];
+    write_crate(&out.join(REGISTRY_DIR), &registry)?;
+    let lines: usize = files.iter().map(|(_, f)| f.lines().count()).sum();
+    println!(
+        "{}: wrote {}/{} ({lines} lines, {} functions), registry of {} robots",
+        robot.name,
+        out.display(),
+        robot.name,
+        doc.functions.len(),
+        entries.len()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("flexdae-emit: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

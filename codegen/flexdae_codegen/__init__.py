@@ -1,0 +1,1 @@
+"""flexdae code generation: robot spec -> Kane's equations (CasADi) -> model IR."""

@@ -1,0 +1,91 @@
+"""The model functions the solver needs, with their analytic Jacobians.
+
+Each entry is a CasADi SX function whose first input is the parameter vector
+``p``.  Inputs are dense vectors; outputs keep their sparsity, which the IR
+records so that generated code computes only structural non-zeros.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .kane import Derivation
+
+
+@dataclass(frozen=True)
+class ModelFunction:
+    """A CasADi function together with the doc line of its generated twin."""
+
+    function: ca.Function
+    doc: str
+
+
+def _time_derivative(expr: ca.SX, chain: list[tuple[ca.SX, ca.SX]]) -> ca.SX:
+    """d/dt of ``expr`` where each ``(x, x')`` pair of ``chain`` is a state and its rate."""
+    total = ca.SX.zeros(expr.shape)
+    for x, rate in chain:
+        total += ca.jtimes(expr, x, rate)
+    return total
+
+
+def build(d: Derivation) -> list[ModelFunction]:
+    """All functions emitted for one robot, in their emission order."""
+    p = d.p.vector
+    state = [d.q_a, d.q_m, d.v_a, d.v_m]
+    state_names = ["q_a", "q_m", "v_a", "v_m"]
+    residual = d.arm_residual
+    n_bodies = len(d.com_positions)
+    opts = {"cse": True}
+
+    def fn(name, inputs, input_names, outputs, output_names, doc):
+        f = ca.Function(name, [p, *inputs], outputs, ["p", *input_names], output_names, opts)
+        return ModelFunction(f, doc)
+
+    # Kinematic output derivatives: Z^[k] as functions of q_a and its derivatives.
+    jerk, snap = ca.SX.sym("j_a", d.q_a.numel()), ca.SX.sym("s_a", d.q_a.numel())
+    chain = [(d.q_a, d.v_a), (d.v_a, d.a_a), (d.a_a, jerk), (jerk, snap)]
+    z_derivatives = [d.output]
+    for _ in range(4):
+        z_derivatives.append(_time_derivative(z_derivatives[-1], chain))
+
+    rhs_a = d.coriolis + d.gravity + d.tau_a
+    return [
+        fn("mass_matrix", [d.q_a], ["q_a"], [d.mass_matrix], ["m_a"],
+           "Arm inertia matrix `M_a(q_a)`."),
+        fn("coriolis", [d.q_a, d.v_a], ["q_a", "v_a"], [d.coriolis], ["c"],
+           "Coriolis and centrifugal forces `c(q_a, v_a)`."),
+        fn("gravity", [d.q_a], ["q_a"], [d.gravity], ["g"],
+           "Gravity forces `g(q_a)`."),
+        fn("spring_forces", state, state_names, [d.tau_a, d.tau_m], ["tau_a", "tau_m"],
+           "Spring-damper forces on the arm, `tau_a`, and on the motors, `tau_m`."),
+        fn("arm_residual", state + [d.a_a], state_names + ["a_a"], [residual], ["r"],
+           "Arm residual `r = M_a(q_a) a_a - c - g - tau_a` (zero on a solution)."),
+        fn("arm_residual_jacobians", state + [d.a_a], state_names + ["a_a"],
+           [ca.jacobian(residual, x) for x in state],
+           ["dr_dq_a", "dr_dq_m", "dr_dv_a", "dr_dv_m"],
+           "Jacobians of the arm residual with respect to `q_a, q_m, v_a, v_m` "
+           "(the one with respect to `a_a` is `M_a`)."),
+        fn("motor_torque", state + [d.a_m], state_names + ["a_m"], [d.motor_torque], ["u"],
+           "Motor torque `u = M_m a_m - tau_m` that realises motor accelerations `a_m`."),
+        fn("dynamics_terms", state, state_names, [d.mass_matrix, rhs_a, d.tau_m, d.motor_inertia],
+           ["m_a", "rhs_a", "tau_m", "m_m"],
+           "Forward-dynamics terms: `M_a`, `c + g + tau_a`, `tau_m` and the diagonal of `M_m`."),
+        fn("tool_pose", [d.q_a], ["q_a"], [d.tool_position, d.tool_rotation],
+           ["position", "rotation"],
+           "Tool point position and tool frame rotation, base coordinates."),
+        fn("output", [d.q_a], ["q_a"], [d.output], ["z"], "Tool output `Z = Gamma(q_a)`."),
+        fn("output_jacobian", [d.q_a], ["q_a"], [ca.jacobian(d.output, d.q_a)], ["dz_dq_a"],
+           "Output Jacobian `dGamma/dq_a`."),
+        fn("output_derivatives", [d.q_a, d.v_a, d.a_a, jerk, snap],
+           ["q_a", "v_a", "a_a", "j_a", "s_a"], z_derivatives[1:],
+           ["z_d1", "z_d2", "z_d3", "z_d4"],
+           "Time derivatives `Z', Z'', Z''', Z''''` of the output along a motion with "
+           "arm velocity `v_a`, acceleration `a_a`, jerk `j_a` and snap `s_a`."),
+        fn("body_frames", [d.q_a], ["q_a"],
+           [ca.horzcat(*d.com_positions), ca.horzcat(*d.body_rotations)],
+           ["com_positions", "rotations"],
+           f"Centre of mass (columns, one per body) and frame rotation (3x3 blocks side by "
+           f"side) of all {n_bodies} bodies."),
+    ]

@@ -1,0 +1,208 @@
+"""Kane's method for the general serial-link elastic robot (paper Section III).
+
+Every parameter value stays symbolic: the functions built here take the runtime
+parameter vector ``p`` (in :meth:`RobotSpec.parameters` order) as their first
+input.
+
+Kinematics (DESIGN.md section 2): body ``i`` has the frame
+``T_i = T_{i-1} Trans(l_{i-1}) D_1(q_1) D_2(q_2) ...`` with its DOFs applied in
+spec order, each a rotation about or translation along the current frame's axis.
+
+With generalized speeds ``v = q'`` the partial velocities of body ``i`` are the
+Jacobians ``Jv_i = d p_i / d q`` (centre of mass, base frame) and
+``Jw_i = d w_i / d v`` (angular velocity, body frame).  Kane's equations
+``F_r + F*_r = 0`` then read ``M_a v' = c + g + tau_a`` with
+
+    M_a = sum_i  m_i Jv_i^T Jv_i + Jw_i^T J_i Jw_i
+    c   = -sum_i m_i Jv_i^T (dJv_i/dt v) + Jw_i^T (J_i dJw_i/dt v + w_i x J_i w_i)
+    g   =  sum_i m_i Jv_i^T g_vec
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .spec import INERTIA_KEYS, XYZ, RobotSpec
+
+AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+
+
+def rotation(axis: str, angle: ca.SX) -> ca.SX:
+    """Right-handed rotation matrix about a coordinate axis ('x', 'y' or 'z')."""
+    c, s = ca.cos(angle), ca.sin(angle)
+    if axis == "x":
+        return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c, -s), ca.horzcat(0, s, c))
+    if axis == "y":
+        return ca.vertcat(ca.horzcat(c, 0, s), ca.horzcat(0, 1, 0), ca.horzcat(-s, 0, c))
+    return ca.vertcat(ca.horzcat(c, -s, 0), ca.horzcat(s, c, 0), ca.horzcat(0, 0, 1))
+
+
+def unit(axis: str) -> ca.SX:
+    e = ca.SX.zeros(3, 1)
+    e[AXIS_INDEX[axis]] = 1
+    return e
+
+
+def roll_pitch_yaw(r: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Angles with ``R = Rz(yaw) Ry(pitch) Rx(roll)``; singular at pitch = +-pi/2."""
+    roll = ca.atan2(r[2, 1], r[2, 2])
+    pitch = ca.atan2(-r[2, 0], ca.sqrt(r[2, 1] ** 2 + r[2, 2] ** 2))
+    yaw = ca.atan2(r[1, 0], r[0, 0])
+    return roll, pitch, yaw
+
+
+class Parameters:
+    """Named access to the symbolic parameter vector."""
+
+    def __init__(self, spec: RobotSpec):
+        self.names = [n for n, _ in spec.parameters()]
+        self.vector = ca.SX.sym("p", len(self.names))
+        self._index = {n: i for i, n in enumerate(self.names)}
+
+    def __getitem__(self, name: str) -> ca.SX:
+        return self.vector[self._index[name]]
+
+    def vec3(self, prefix: str) -> ca.SX:
+        return ca.vertcat(*(self[f"{prefix}.{a}"] for a in XYZ))
+
+
+@dataclass
+class Derivation:
+    """Symbols and expressions of one robot's equations of motion."""
+
+    spec: RobotSpec
+    p: Parameters
+    q_a: ca.SX
+    q_m: ca.SX
+    v_a: ca.SX
+    v_m: ca.SX
+    a_a: ca.SX
+    a_m: ca.SX
+    mass_matrix: ca.SX
+    coriolis: ca.SX
+    gravity: ca.SX
+    tau_a: ca.SX
+    tau_m: ca.SX
+    motor_inertia: ca.SX  # diagonal of M_m
+    tool_position: ca.SX
+    tool_rotation: ca.SX
+    output: ca.SX
+    com_positions: list[ca.SX]
+    body_rotations: list[ca.SX]
+
+    @property
+    def arm_residual(self) -> ca.SX:
+        return ca.mtimes(self.mass_matrix, self.a_a) - self.coriolis - self.gravity - self.tau_a
+
+    @property
+    def motor_torque(self) -> ca.SX:
+        return self.motor_inertia * self.a_m - self.tau_m
+
+
+def spring_torque(p: Parameters, prefix: str, law: str, deflection: ca.SX) -> ca.SX:
+    if law == "linear":
+        return p[f"{prefix}.stiffness"] * deflection
+    return p[f"{prefix}.stiffness.k1"] * deflection + p[f"{prefix}.stiffness.k3"] * deflection**3
+
+
+def derive(spec: RobotSpec) -> Derivation:
+    """Kinematics and Kane's equations of motion of ``spec``."""
+    p = Parameters(spec)
+    n, m = len(spec.dofs), len(spec.motors)
+    q_a, v_a, a_a = ca.SX.sym("q_a", n), ca.SX.sym("v_a", n), ca.SX.sym("a_a", n)
+    q_m, v_m, a_m = ca.SX.sym("q_m", m), ca.SX.sym("v_m", m), ca.SX.sym("a_m", m)
+    g_vec = p.vec3("gravity")
+
+    origin = ca.SX.zeros(3, 1)  # of the current frame, base coordinates
+    rot = ca.SX.eye(3)  # of the current frame relative to the base
+    omega = ca.SX.zeros(3, 1)  # angular velocity, current frame coordinates
+    mass_matrix = ca.SX.zeros(n, n)
+    coriolis = ca.SX.zeros(n, 1)
+    gravity = ca.SX.zeros(n, 1)
+    tau_a = ca.SX.zeros(n, 1)
+    tau_m = ca.SX.zeros(m, 1)
+    motor_inertia = ca.SX.zeros(m, 1)
+    com_positions, body_rotations = [], []
+    k = 0  # arm DOF index
+    j = 0  # motor index
+    previous_length = ca.SX.zeros(3, 1)
+    tool_position = tool_rotation = None
+    for body in spec.bodies:
+        origin = origin + ca.mtimes(rot, previous_length)
+        for dof in body.joint:
+            q, v = q_a[k], v_a[k]
+            prefix = f"{body.name}.joint.{dof.axis}"
+            axis = dof.axis[1]
+            if dof.is_rotation:
+                r = rotation(axis, q)
+                rot = ca.mtimes(rot, r)
+                omega = ca.mtimes(r.T, omega) + unit(axis) * v
+            else:
+                origin = origin + ca.mtimes(rot, unit(axis)) * q
+            damping = p[f"{prefix}.damping"]
+            if dof.kind == "actuated":
+                deflection = q - q_m[j]
+                torque = spring_torque(p, prefix, dof.spring.law, deflection) + damping * (v - v_m[j])
+                tau_a[k] = -torque
+                tau_m[j] = torque
+                motor_inertia[j] = p[f"{prefix}.motor.inertia"]
+                j += 1
+            else:
+                tau_a[k] = -(spring_torque(p, prefix, dof.spring.law, q) + damping * v)
+            k += 1
+        com = origin + ca.mtimes(rot, p.vec3(f"{body.name}.com"))
+        com_positions.append(com)
+        body_rotations.append(rot)
+        mass = p[f"{body.name}.mass"]
+        inertia = _inertia_tensor(p, body.name)
+
+        jv = ca.jacobian(com, q_a)
+        com_velocity = ca.mtimes(jv, v_a)
+        jw = ca.jacobian(omega, v_a)
+        accel_bias = ca.jtimes(com_velocity, q_a, v_a)
+        alpha_bias = ca.jtimes(omega, q_a, v_a)
+        mass_matrix += mass * ca.mtimes(jv.T, jv) + ca.mtimes([jw.T, inertia, jw])
+        coriolis -= mass * ca.mtimes(jv.T, accel_bias) + ca.mtimes(
+            jw.T, ca.mtimes(inertia, alpha_bias) + ca.cross(omega, ca.mtimes(inertia, omega))
+        )
+        gravity += mass * ca.mtimes(jv.T, g_vec)
+        if body.name == spec.tool_body:
+            tool_position = origin + ca.mtimes(rot, p.vec3("tool.offset"))
+            tool_rotation = rot
+        previous_length = p.vec3(f"{body.name}.length")
+
+    rpy = dict(zip(("rx", "ry", "rz"), roll_pitch_yaw(tool_rotation)))
+    position = {a: tool_position[i] for i, a in enumerate(XYZ)}
+    output = ca.vertcat(*(position[o] if o in position else rpy[o] for o in spec.outputs))
+    return Derivation(
+        spec=spec,
+        p=p,
+        q_a=q_a,
+        q_m=q_m,
+        v_a=v_a,
+        v_m=v_m,
+        a_a=a_a,
+        a_m=a_m,
+        mass_matrix=mass_matrix,
+        coriolis=coriolis,
+        gravity=gravity,
+        tau_a=tau_a,
+        tau_m=tau_m,
+        motor_inertia=motor_inertia,
+        tool_position=tool_position,
+        tool_rotation=tool_rotation,
+        output=output,
+        com_positions=com_positions,
+        body_rotations=body_rotations,
+    )
+
+
+def _inertia_tensor(p: Parameters, body: str) -> ca.SX:
+    e = {k: p[f"{body}.inertia.{k}"] for k in INERTIA_KEYS}
+    return ca.vertcat(
+        ca.horzcat(e["xx"], e["xy"], e["xz"]),
+        ca.horzcat(e["xy"], e["yy"], e["yz"]),
+        ca.horzcat(e["xz"], e["yz"], e["zz"]),
+    )

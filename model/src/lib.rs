@@ -1,0 +1,204 @@
+//! The contract between generated robot crates and everything that uses them.
+//!
+//! A robot model is the paper's general serial-link elastic robot (DESIGN.md §2):
+//!
+//! ```text
+//! M_a(q_a) v_a' = c(q_a, v_a) + g(q_a) + tau_a(q_a, q_m, v_a, v_m)     (N arm DOFs)
+//! M_m      v_m' = tau_m(q_a, q_m, v_a, v_m) + u                          (M motors)
+//! q_a' = v_a,   q_m' = v_m,   Z = Gamma(q_a)                             (M outputs)
+//! ```
+//!
+//! Generated crates implement [`Model`] with straight-line, allocation-free code;
+//! the structure (bodies, DOFs, outputs) is baked in, the parameter values are a
+//! runtime vector named by [`RobotInfo::parameter_names`].
+
+#![deny(missing_docs)]
+
+use core::fmt;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// Static description of a generated robot.
+#[derive(Debug)]
+pub struct RobotInfo {
+    /// The spec's `name`, also the generated crate's suffix.
+    pub name: &'static str,
+    /// Short hash of [`RobotInfo::structure`].
+    pub fingerprint: &'static str,
+    /// Canonical text of the structure the code was generated for.
+    pub structure: &'static str,
+    /// The spec the crate was generated from (repository-relative where possible).
+    pub spec_file: &'static str,
+    /// Body names, in chain order.
+    pub bodies: &'static [&'static str],
+    /// Arm DOF names (`body.axis`), the order of `q_a`.
+    pub dofs: &'static [&'static str],
+    /// Actuated DOF names, the order of `q_m` and `u`.
+    pub motors: &'static [&'static str],
+    /// Output names (`x y z rx ry rz`), the order of `Z`.
+    pub outputs: &'static [&'static str],
+    /// Names of the runtime parameters, the order of the parameter vector.
+    pub parameter_names: &'static [&'static str],
+    /// Parameter values of the spec the crate was generated from.
+    pub nominal_parameters: &'static [f64],
+}
+
+impl RobotInfo {
+    /// Index of a parameter by name.
+    pub fn parameter_index(&self, name: &str) -> Option<usize> {
+        self.parameter_names.iter().position(|n| *n == name)
+    }
+}
+
+/// Why a parameter vector was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParameterError {
+    /// The vector has the wrong length.
+    Count {
+        /// Parameters the model has.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// A value is NaN or infinite.
+    NotFinite {
+        /// Name of the parameter.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+}
+
+impl fmt::Display for ParameterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Count { expected, got } => {
+                write!(f, "expected {expected} parameter values, got {got}")
+            }
+            Self::NotFinite { name, value } => {
+                write!(f, "parameter {name} must be finite (got {value})")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ParameterError {}
+
+/// Check a parameter vector against a robot's names; used by generated constructors.
+pub fn check_parameters(info: &RobotInfo, values: &[f64]) -> Result<(), ParameterError> {
+    if values.len() != info.parameter_names.len() {
+        return Err(ParameterError::Count {
+            expected: info.parameter_names.len(),
+            got: values.len(),
+        });
+    }
+    match values.iter().zip(info.parameter_names).find(|(v, _)| !v.is_finite()) {
+        Some((value, name)) => Err(ParameterError::NotFinite { name, value: *value }),
+        None => Ok(()),
+    }
+}
+
+/// Arm and motor positions and speeds: `x = (q_a, q_m, v_a, v_m)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State<const N: usize, const M: usize> {
+    /// Arm positions `q_a`.
+    pub q_a: SVector<f64, N>,
+    /// Motor positions `q_m` (arm side of the gearbox).
+    pub q_m: SVector<f64, M>,
+    /// Arm speeds `v_a`.
+    pub v_a: SVector<f64, N>,
+    /// Motor speeds `v_m`.
+    pub v_m: SVector<f64, M>,
+}
+
+impl<const N: usize, const M: usize> State<N, M> {
+    /// All zero: the robot at rest in its zero configuration.
+    pub fn zeros() -> Self {
+        Self {
+            q_a: SVector::zeros(),
+            q_m: SVector::zeros(),
+            v_a: SVector::zeros(),
+            v_m: SVector::zeros(),
+        }
+    }
+}
+
+/// Jacobians of the arm residual `r = M_a a_a - c - g - tau_a`.
+///
+/// The Jacobian with respect to `a_a` is `M_a` itself ([`Model::mass_matrix`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResidualJacobians<const N: usize, const M: usize> {
+    /// `dr/dq_a`.
+    pub dq_a: SMatrix<f64, N, N>,
+    /// `dr/dq_m`.
+    pub dq_m: SMatrix<f64, N, M>,
+    /// `dr/dv_a`.
+    pub dv_a: SMatrix<f64, N, N>,
+    /// `dr/dv_m`.
+    pub dv_m: SMatrix<f64, N, M>,
+}
+
+/// What forward dynamics needs, evaluated in one pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicsTerms<const N: usize, const M: usize> {
+    /// `M_a(q_a)`.
+    pub m_a: SMatrix<f64, N, N>,
+    /// `c + g + tau_a`, so that `M_a v_a' = rhs_a`.
+    pub rhs_a: SVector<f64, N>,
+    /// `tau_m`, so that `M_m v_m' = tau_m + u`.
+    pub tau_m: SVector<f64, M>,
+    /// Diagonal of `M_m`.
+    pub m_m: SVector<f64, M>,
+}
+
+/// A generated robot model: `N` arm DOFs, `M` motors and outputs.
+///
+/// Every method is allocation-free straight-line arithmetic.
+pub trait Model<const N: usize, const M: usize>: Sized {
+    /// Static description (names, structure, nominal parameters).
+    const INFO: &'static RobotInfo;
+
+    /// The model with the given parameter vector (order of `INFO.parameter_names`).
+    fn from_parameters(values: &[f64]) -> Result<Self, ParameterError>;
+    /// The parameter vector in use.
+    fn parameters(&self) -> &[f64];
+
+    /// Arm inertia matrix `M_a(q_a)`.
+    fn mass_matrix(&self, q_a: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    /// Coriolis and centrifugal forces `c(q_a, v_a)`.
+    fn coriolis(&self, q_a: &SVector<f64, N>, v_a: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Gravity forces `g(q_a)`.
+    fn gravity(&self, q_a: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Spring-damper forces `(tau_a, tau_m)`.
+    fn spring_forces(&self, x: &State<N, M>) -> (SVector<f64, N>, SVector<f64, M>);
+    /// Arm residual `r = M_a a_a - c - g - tau_a`.
+    fn arm_residual(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Jacobians of [`Model::arm_residual`] with respect to the state.
+    fn arm_residual_jacobians(
+        &self,
+        x: &State<N, M>,
+        a_a: &SVector<f64, N>,
+    ) -> ResidualJacobians<N, M>;
+    /// Motor torque `u = M_m a_m - tau_m` for motor accelerations `a_m`.
+    fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M>;
+    /// `M_a`, `c + g + tau_a`, `tau_m` and `M_m` in one evaluation.
+    fn dynamics_terms(&self, x: &State<N, M>) -> DynamicsTerms<N, M>;
+    /// Tool point position and tool frame rotation in base coordinates.
+    fn tool_pose(&self, q_a: &SVector<f64, N>) -> (Vector3<f64>, Matrix3<f64>);
+    /// Output `Z = Gamma(q_a)`.
+    fn output(&self, q_a: &SVector<f64, N>) -> SVector<f64, M>;
+    /// Output Jacobian `dGamma/dq_a`.
+    fn output_jacobian(&self, q_a: &SVector<f64, N>) -> SMatrix<f64, M, N>;
+    /// `[Z', Z'', Z''', Z'''']` along a motion with the given arm velocity,
+    /// acceleration, jerk and snap.
+    fn output_derivatives(
+        &self,
+        q_a: &SVector<f64, N>,
+        v_a: &SVector<f64, N>,
+        a_a: &SVector<f64, N>,
+        j_a: &SVector<f64, N>,
+        s_a: &SVector<f64, N>,
+    ) -> [SVector<f64, M>; 4];
+    /// Centre of mass and frame rotation of body `body` (chain order), or `None`
+    /// past the last body.
+    fn body_frame(&self, q_a: &SVector<f64, N>, body: usize) -> Option<(Vector3<f64>, Matrix3<f64>)>;
+}
