@@ -16,6 +16,11 @@ Jacobians ``Jv_i = d p_i / d q`` (centre of mass, base frame) and
     M_a = sum_i  m_i Jv_i^T Jv_i + Jw_i^T J_i Jw_i
     c   = -sum_i m_i Jv_i^T (dJv_i/dt v) + Jw_i^T (J_i dJw_i/dt v + w_i x J_i w_i)
     g   =  sum_i m_i Jv_i^T g_vec
+
+The arm residual ``r = M_a a - c - g - tau_a`` is built as Kane's generalized
+inertia forces of the body accelerations, ``sum_i m_i Jv_i^T a_i + Jw_i^T (J_i
+alpha_i + w_i x J_i w_i)``, which costs O(N^2) operations where forming
+``M_a a`` would cost O(N^3).
 """
 
 from __future__ import annotations
@@ -86,6 +91,7 @@ class Derivation:
     tau_a: ca.SX
     tau_m: ca.SX
     motor_inertia: ca.SX  # diagonal of M_m
+    inertia_forces: ca.SX  # M_a a_a - c, from the body accelerations
     tool_position: ca.SX
     tool_rotation: ca.SX
     output: ca.SX
@@ -94,7 +100,7 @@ class Derivation:
 
     @property
     def arm_residual(self) -> ca.SX:
-        return ca.mtimes(self.mass_matrix, self.a_a) - self.coriolis - self.gravity - self.tau_a
+        return self.inertia_forces - self.gravity - self.tau_a
 
     @property
     def motor_torque(self) -> ca.SX:
@@ -121,6 +127,7 @@ def derive(spec: RobotSpec) -> Derivation:
     mass_matrix = ca.SX.zeros(n, n)
     coriolis = ca.SX.zeros(n, 1)
     gravity = ca.SX.zeros(n, 1)
+    inertia_forces = ca.SX.zeros(n, 1)
     tau_a = ca.SX.zeros(n, 1)
     tau_m = ca.SX.zeros(m, 1)
     motor_inertia = ca.SX.zeros(m, 1)
@@ -163,9 +170,15 @@ def derive(spec: RobotSpec) -> Derivation:
         jw = ca.jacobian(omega, v_a)
         accel_bias = ca.jtimes(com_velocity, q_a, v_a)
         alpha_bias = ca.jtimes(omega, q_a, v_a)
+        gyroscopic = ca.cross(omega, ca.mtimes(inertia, omega))
         mass_matrix += mass * ca.mtimes(jv.T, jv) + ca.mtimes([jw.T, inertia, jw])
         coriolis -= mass * ca.mtimes(jv.T, accel_bias) + ca.mtimes(
-            jw.T, ca.mtimes(inertia, alpha_bias) + ca.cross(omega, ca.mtimes(inertia, omega))
+            jw.T, ca.mtimes(inertia, alpha_bias) + gyroscopic
+        )
+        com_accel = ca.mtimes(jv, a_a) + accel_bias
+        alpha = ca.mtimes(jw, a_a) + alpha_bias
+        inertia_forces += mass * ca.mtimes(jv.T, com_accel) + ca.mtimes(
+            jw.T, ca.mtimes(inertia, alpha) + gyroscopic
         )
         gravity += mass * ca.mtimes(jv.T, g_vec)
         if body.name == spec.tool_body:
@@ -191,6 +204,7 @@ def derive(spec: RobotSpec) -> Derivation:
         tau_a=tau_a,
         tau_m=tau_m,
         motor_inertia=motor_inertia,
+        inertia_forces=inertia_forces,
         tool_position=tool_position,
         tool_rotation=tool_rotation,
         output=output,

@@ -108,8 +108,11 @@ pub fn functions_rs(doc: &Document) -> Result<String, String> {
         //! written in full.
         //!
         //! Allowed lints: `too_many_arguments`, since each state vector is an
-        //! argument of its own, as in the paper's equations.
-        #![allow(clippy::too_many_arguments)]
+        //! argument of its own, as in the paper's equations; `needless_late_init`,
+        //! since every work variable is declared at the top of its function: a
+        //! `let` per instruction would nest one debug-info scope per instruction,
+        //! which overflows LLVM's stack on large models.
+        #![allow(clippy::too_many_arguments, clippy::needless_late_init)]
         #(#functions)*
     };
     Ok(banner(&doc.robot) + "\n" + &format_file(tokens, "functions.rs")?)

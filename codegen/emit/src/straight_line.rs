@@ -1,8 +1,9 @@
 //! One IR function -> one straight-line Rust function.
 //!
-//! CasADi reuses work slots; the emitted code gives every instruction a fresh
-//! `let` binding (static single assignment), so the optimiser sees plain data
-//! flow. Outputs are column-major `[[f64; rows]; cols]` arrays, the layout of
+//! Each CasADi work slot becomes one local variable, declared once at the top
+//! and assigned by the instructions (the optimiser turns it into SSA form).
+//! One `let` per instruction would nest a debug-info scope per instruction,
+//! which overflows LLVM's stack on large models. Outputs are column-major `[[f64; rows]; cols]` arrays, the layout of
 //! nalgebra's `ArrayStorage`, written in full (structural zeros included).
 
 use crate::ir::{Function, Instruction};
@@ -98,6 +99,18 @@ fn binary(op: &str, lhs: &Operand, rhs: &Operand) -> Result<TokenStream, String>
     })
 }
 
+/// `w op= b` for `w := w op b`, where Rust has the compound operator.
+fn compound(op: &str, rhs: &Operand) -> Option<TokenStream> {
+    let b = rhs.arithmetic();
+    Some(match op {
+        "add" => quote!(+= #b),
+        "sub" => quote!(-= #b),
+        "mul" => quote!(*= #b),
+        "div" => quote!(/= #b),
+        _ => return None,
+    })
+}
+
 /// The Rust function for `f`, with `p` (the parameter vector) as first input.
 pub fn emit(f: &Function) -> Result<TokenStream, String> {
     let instructions = f.decode()?;
@@ -106,8 +119,8 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
         .collect();
 
     let mut slot: Vec<Option<Operand>> = vec![None; f.work_size];
+    let mut assignments = vec![0usize; f.work_size];
     let mut body = Vec::with_capacity(instructions.len());
-    let mut fresh = 0usize;
     let read = |slot: &[Option<Operand>], w: usize| {
         slot[w].clone().ok_or_else(|| format!("{}: work slot {w} read before written", f.name))
     };
@@ -133,14 +146,34 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
             }
             Instruction::Unary { op, w, a } => (*w, unary(op, &read(&slot, *a)?)?),
             Instruction::Binary { op, w, a, b } => {
-                (*w, binary(op, &read(&slot, *a)?, &read(&slot, *b)?)?)
+                let (lhs, rhs) = (read(&slot, *a)?, read(&slot, *b)?);
+                // `w := w op x` as `w op= x`; IEEE addition and multiplication
+                // commute exactly, so `w := x + w` is `w += x` too.
+                let in_place = if a == w && matches!(lhs, Operand::Binding(_)) {
+                    compound(op, &rhs)
+                } else if b == w && a != w && matches!(rhs, Operand::Binding(_)) && (op == "add" || op == "mul") {
+                    compound(op, &lhs)
+                } else {
+                    None
+                };
+                if let Some(assign) = in_place {
+                    let id = format_ident!("w{}", w);
+                    body.push(quote!(#id #assign;));
+                    assignments[*w] += 1;
+                    continue;
+                }
+                (*w, binary(op, &lhs, &rhs)?)
             }
         };
-        let id = format_ident!("w{}", fresh);
-        fresh += 1;
-        body.push(quote!(let #id = #value;));
+        let id = format_ident!("w{}", w);
+        body.push(quote!(#id = #value;));
         slot[w] = Some(Operand::Binding(quote!(#id)));
+        assignments[w] += 1;
     }
+    let declarations = assignments.iter().enumerate().filter(|(_, n)| **n > 0).map(|(w, n)| {
+        let id = format_ident!("w{}", w);
+        if *n > 1 { quote!(let mut #id: f64;) } else { quote!(let #id: f64;) }
+    });
 
     let name = format_ident!("{}", f.name);
     let inputs = f.inputs.iter().zip(&used_inputs).map(|(i, used)| {
@@ -169,6 +202,7 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
         #(#[doc = #shape_doc])*
         #[inline]
         pub fn #name(#(#inputs,)* #(#outputs,)*) {
+            #(#declarations)*
             #(#zeroing)*
             #(#body)*
         }

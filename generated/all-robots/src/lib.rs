@@ -5,7 +5,10 @@
 #![deny(missing_docs)]
 use flexdae_model::{Model, ParameterError, RobotInfo};
 /// Static descriptions of all generated robots, sorted by name.
-pub static ROBOTS: &[&RobotInfo] = &[&flexdae_planar5dof::INFO];
+pub static ROBOTS: &[&RobotInfo] = &[
+    &flexdae_planar5dof::INFO,
+    &flexdae_spatial3r::INFO,
+];
 /// Something done with one robot model, whatever its dimensions.
 pub trait RobotVisitor {
     /// What the visit returns.
@@ -35,6 +38,12 @@ pub fn visit<V: RobotVisitor>(
         "planar5dof" => {
             Some(
                 flexdae_planar5dof::Planar5dof::from_parameters(parameters)
+                    .map(|r| visitor.visit(r)),
+            )
+        }
+        "spatial3r" => {
+            Some(
+                flexdae_spatial3r::Spatial3r::from_parameters(parameters)
                     .map(|r| visitor.visit(r)),
             )
         }

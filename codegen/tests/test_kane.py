@@ -1,0 +1,90 @@
+"""Kane's equations on cases small enough to solve by hand."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from ruamel.yaml import YAML
+
+from flexdae_codegen import functions, kane, spec
+
+
+def robot(text: str) -> spec.RobotSpec:
+    return spec.validate(YAML(typ="safe").load(text))
+
+
+PENDULUM = """
+name: pendulum
+gravity: [0.0, 0.0, -9.81]
+bodies:
+  - name: link
+    mass: 2.0
+    com: [0.3, 0.0, 0.0]
+    inertia: {xx: 0.1, yy: 0.2, zz: 0.2}
+    length: [0.5, 0.0, 0.0]
+    joint:
+      - {axis: ry, kind: actuated, stiffness: 1000.0, damping: 3.0, motor: {inertia: 0.7}}
+tool: {body: link, outputs: [x]}
+"""
+
+SLIDER = """
+name: slider
+gravity: [0.0, 0.0, 0.0]
+bodies:
+  - name: cart
+    mass: 4.0
+    com: [0.0, 0.0, 0.0]
+    inertia: {}
+    length: [0.0, 0.0, 0.0]
+    joint:
+      - {axis: tx, kind: actuated, stiffness: {k1: 10.0, k3: 100.0}, damping: 1.0, motor: {inertia: 2.0}}
+  - name: mast
+    mass: 1.0
+    com: [0.0, 0.0, 1.0]
+    inertia: {xx: 0.5, yy: 0.5, zz: 0.1}
+    length: [0.0, 0.0, 1.0]
+    joint:
+      - {axis: ry, kind: elastic, stiffness: 50.0, damping: 0.5}
+tool: {body: mast, outputs: [x]}
+"""
+
+
+def evaluate(text, name, *args):
+    r = robot(text)
+    fs = {mf.function.name(): mf.function for mf in functions.build(kane.derive(r))}
+    p = np.array([v for _, v in r.parameters()])
+    out = fs[name](p, *args)
+    return [o.full() for o in out] if fs[name].n_out() > 1 else out.full()
+
+
+def test_pendulum_by_hand():
+    q = 0.4
+    m_a = evaluate(PENDULUM, "mass_matrix", [q])
+    assert m_a[0, 0] == pytest.approx(0.2 + 2.0 * 0.3**2, rel=1e-14)
+    # positive ry turns +x toward -z: the centre of mass height is -0.3 sin q
+    g = evaluate(PENDULUM, "gravity", [q])
+    assert g[0, 0] == pytest.approx(2.0 * 9.81 * 0.3 * np.cos(q), rel=1e-14)
+    tau_a, tau_m = evaluate(PENDULUM, "spring_forces", [q], [0.1], [2.0], [1.5])
+    torque = 1000.0 * (q - 0.1) + 3.0 * (2.0 - 1.5)
+    assert tau_a[0, 0] == pytest.approx(-torque) and tau_m[0, 0] == pytest.approx(torque)
+    u = evaluate(PENDULUM, "motor_torque", [q], [0.1], [2.0], [1.5], [4.0])
+    assert u[0, 0] == pytest.approx(0.7 * 4.0 - torque)
+    z = evaluate(PENDULUM, "output", [q])
+    assert z[0, 0] == pytest.approx(0.5 * np.cos(q))
+
+
+def test_cart_with_elastic_mast_by_hand():
+    # cart position x, mast angle th (about y): mast COM at (x + sin th, 0, cos th)
+    x, th, vx, vth = 0.2, 0.3, 0.7, -1.1
+    m_a = evaluate(SLIDER, "mass_matrix", [x, th])
+    expected = np.array([[5.0, np.cos(th)], [np.cos(th), 1.0 + 0.5]])
+    np.testing.assert_allclose(m_a, expected, rtol=1e-14)
+    c = evaluate(SLIDER, "coriolis", [x, th], [vx, vth])
+    np.testing.assert_allclose(c[:, 0], [np.sin(th) * vth**2, 0.0], atol=1e-14)
+    tau_a, _ = evaluate(SLIDER, "spring_forces", [x, th], [0.0], [vx, vth], [0.0])
+    np.testing.assert_allclose(tau_a[:, 0], [-(10.0 * x + 100.0 * x**3 + vx), -(50.0 * th + 0.5 * vth)])
+
+
+def test_orientation_outputs_follow_roll_pitch_yaw():
+    r = ca.mtimes([kane.rotation("z", 0.3), kane.rotation("y", -0.2), kane.rotation("x", 0.1)])
+    angles = [float(ca.evalf(a)) for a in kane.roll_pitch_yaw(r)]
+    np.testing.assert_allclose(angles, [0.1, -0.2, 0.3], rtol=1e-14)

@@ -1,0 +1,92 @@
+"""Spec validation: the shared fixtures, YAML 1.2 numbers, parameters and structure."""
+
+from pathlib import Path
+
+import pytest
+
+from conftest import REPO
+from flexdae_codegen import spec
+from flexdae_codegen.__main__ import display_name, main
+
+INVALID = sorted((REPO / "tests" / "specs" / "invalid").glob("*.yaml"))
+PLANAR = REPO / "robot-specs" / "planar5dof.yaml"
+
+
+def test_there_is_a_fixture_per_error_class():
+    assert len(INVALID) >= 20
+
+
+@pytest.mark.parametrize("path", INVALID, ids=[p.stem for p in INVALID])
+def test_invalid_fixture_is_rejected_with_its_message(path: Path):
+    expect = path.read_text().splitlines()[0].removeprefix("# expect: ")
+    with pytest.raises(spec.SpecError) as info:
+        spec.load(path)
+    message = str(info.value)
+    assert expect in message
+    assert all(line.startswith(str(path)) for line in message.splitlines())
+
+
+@pytest.mark.parametrize("path", INVALID[:3], ids=[p.stem for p in INVALID[:3]])
+def test_command_line_reports_problems_without_traceback(path, capsys):
+    assert main([str(path), "--check"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.strip()
+
+
+def test_yaml_1_2_exponent_floats_are_numbers():
+    robot = spec.load(PLANAR)
+    assert "stiffness: 1.0e5" in PLANAR.read_text()
+    assert robot.bodies[0].joint[0].spring.coefficients == (("stiffness", 1.0e5),)
+    assert isinstance(robot.bodies[0].joint[0].spring.coefficients[0][1], float)
+
+
+def test_planar_parameters_and_structure():
+    robot = spec.load(PLANAR)
+    params = dict(robot.parameters())
+    assert len(params) == 3 + 3 * 13 + 3 * 2 + 2 + 3
+    assert params["rb3.mass"] == 200.0
+    assert params["rb2.joint.ry.motor.inertia"] == 100.0
+    assert params["tool.offset.x"] == 0.2
+    assert robot.structure().splitlines() == [
+        "flexdae-structure v1",
+        "body rb1",
+        "dof rb1 ry actuated linear",
+        "body rb2",
+        "dof rb2 ry actuated linear",
+        "body rb3",
+        "dof rb3 ry elastic linear",
+        "tool rb3",
+        "outputs x z",
+    ]
+    assert len(robot.warnings) == 3  # J_yy alone breaks the triangle inequality: a warning only
+
+
+def test_tool_offset_defaults_to_the_body_length():
+    text = PLANAR.read_text().replace("  offset: [0.2, 0.0, 0.0]\n", "")
+    from ruamel.yaml import YAML
+
+    robot = spec.validate(YAML(typ="safe").load(text))
+    assert robot.tool_offset == (0.2, 0.0, 0.0)
+
+
+def test_all_problems_are_reported_at_once():
+    data = {"name": "x", "gravity": [0, 0], "bodies": [], "tool": {"body": "a", "outputs": ["x"]}, "extra": 1}
+    with pytest.raises(spec.SpecError) as info:
+        spec.validate(data, "multi.yaml")
+    assert info.value.problems == [
+        "extra: unknown key (allowed: name, gravity, bodies, tool)",
+        "gravity: expected a list of 3 numbers, got a list of 2",
+        "bodies: expected a non-empty list of bodies, got a list of 0",
+    ]
+
+
+def test_display_name_is_relative_inside_the_repository_and_bare_outside(tmp_path):
+    assert display_name(PLANAR) == "robot-specs/planar5dof.yaml"
+    outside = tmp_path / "arm.yaml"
+    assert display_name(outside) == "arm.yaml"
+
+
+def test_failing_spec_writes_no_ir(tmp_path):
+    out = tmp_path / "ir.json"
+    assert main([str(INVALID[0]), "--ir", str(out)]) == 2
+    assert not out.exists()

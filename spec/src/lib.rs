@@ -1,0 +1,245 @@
+//! Robot spec loading and validation, the runtime twin of
+//! `codegen/flexdae_codegen/spec.py`.
+//!
+//! The spec format is described in the README. Loading collects every problem,
+//! each naming the field path and what is allowed, into one [`SpecError`]; it
+//! never panics. YAML is read as YAML 1.2 (`1.0e5` is a number). The same rules
+//! and messages as the Python stage are kept in step by the shared fixtures in
+//! `tests/specs/invalid`.
+
+#![deny(missing_docs)]
+
+mod check;
+
+use std::fmt;
+use std::path::Path;
+
+pub use check::validate;
+
+/// Axes a DOF may have: rotations about and translations along the frame axes.
+pub const AXES: [&str; 6] = ["rx", "ry", "rz", "tx", "ty", "tz"];
+/// Output names: tool position and roll-pitch-yaw angles.
+pub const OUTPUT_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+/// Keys of the inertia tensor mapping, in parameter order.
+pub const INERTIA_KEYS: [&str; 6] = ["xx", "yy", "zz", "xy", "xz", "yz"];
+/// First line of the structure text.
+pub const STRUCTURE_HEADER: &str = "flexdae-structure v1";
+const XYZ: [&str; 3] = ["x", "y", "z"];
+
+/// A spec that cannot be used: every problem found, one line each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpecError {
+    /// The file (or name) the spec came from.
+    pub source: String,
+    /// One line per problem: `field.path: what is wrong`.
+    pub problems: Vec<String>,
+}
+
+impl fmt::Display for SpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, p) in self.problems.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{}: {}", self.source, p)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SpecError {}
+
+/// A spring law.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Spring {
+    /// `k d`.
+    Linear {
+        /// Stiffness `k`.
+        k: f64,
+    },
+    /// `k1 d + k3 d^3`.
+    Cubic {
+        /// Linear coefficient.
+        k1: f64,
+        /// Cubic coefficient.
+        k3: f64,
+    },
+}
+
+impl Spring {
+    /// Name of the law in the structure text.
+    pub fn law(&self) -> &'static str {
+        match self {
+            Self::Linear { .. } => "linear",
+            Self::Cubic { .. } => "cubic",
+        }
+    }
+
+    fn coefficients(&self) -> Vec<(&'static str, f64)> {
+        match *self {
+            Self::Linear { k } => vec![("stiffness", k)],
+            Self::Cubic { k1, k3 } => vec![("stiffness.k1", k1), ("stiffness.k3", k3)],
+        }
+    }
+}
+
+/// Whether a DOF is driven by a motor through a gearbox.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DofKind {
+    /// Gearbox spring between the motor and the arm.
+    Actuated,
+    /// Spring to the preceding body.
+    Elastic,
+}
+
+/// One degree of freedom of a joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dof {
+    /// `rx ry rz tx ty tz`.
+    pub axis: String,
+    /// Actuated or elastic.
+    pub kind: DofKind,
+    /// Spring law and coefficients.
+    pub spring: Spring,
+    /// Linear damping coefficient.
+    pub damping: f64,
+    /// Motor inertia (arm side), for an actuated DOF.
+    pub motor_inertia: Option<f64>,
+}
+
+/// A rigid body and the joint to its predecessor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// Name, unique in the spec.
+    pub name: String,
+    /// Mass.
+    pub mass: f64,
+    /// Centre of mass, body frame.
+    pub com: [f64; 3],
+    /// Inertia about the centre of mass, `xx yy zz xy xz yz`.
+    pub inertia: [f64; 6],
+    /// Origin of the next frame, body frame.
+    pub length: [f64; 3],
+    /// DOFs from the previous body, in order.
+    pub joint: Vec<Dof>,
+}
+
+/// A validated robot spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotSpec {
+    /// Robot name.
+    pub name: String,
+    /// Gravity vector, base frame.
+    pub gravity: [f64; 3],
+    /// Bodies in chain order.
+    pub bodies: Vec<Body>,
+    /// Name of the body carrying the tool.
+    pub tool_body: String,
+    /// Tool point in that body's frame.
+    pub tool_offset: [f64; 3],
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Things that are allowed but worth a look.
+    pub warnings: Vec<String>,
+}
+
+impl RobotSpec {
+    /// `(body, dof)` pairs in `q_a` order.
+    pub fn dofs(&self) -> impl Iterator<Item = (&Body, &Dof)> {
+        self.bodies.iter().flat_map(|b| b.joint.iter().map(move |d| (b, d)))
+    }
+
+    /// Number of arm DOFs `N`.
+    pub fn n_dofs(&self) -> usize {
+        self.dofs().count()
+    }
+
+    /// Number of motors `M`.
+    pub fn n_motors(&self) -> usize {
+        self.dofs().filter(|(_, d)| d.kind == DofKind::Actuated).count()
+    }
+
+    /// Runtime parameters in canonical order with the spec's values.
+    pub fn parameters(&self) -> Vec<(String, f64)> {
+        let mut p: Vec<(String, f64)> =
+            XYZ.iter().zip(self.gravity).map(|(a, v)| (format!("gravity.{a}"), v)).collect();
+        for b in &self.bodies {
+            let n = &b.name;
+            p.push((format!("{n}.mass"), b.mass));
+            p.extend(XYZ.iter().zip(b.com).map(|(a, v)| (format!("{n}.com.{a}"), v)));
+            p.extend(INERTIA_KEYS.iter().zip(b.inertia).map(|(k, v)| (format!("{n}.inertia.{k}"), v)));
+            p.extend(XYZ.iter().zip(b.length).map(|(a, v)| (format!("{n}.length.{a}"), v)));
+            for d in &b.joint {
+                let prefix = format!("{n}.joint.{}", d.axis);
+                p.extend(d.spring.coefficients().into_iter().map(|(s, v)| (format!("{prefix}.{s}"), v)));
+                p.push((format!("{prefix}.damping"), d.damping));
+                if let Some(j) = d.motor_inertia {
+                    p.push((format!("{prefix}.motor.inertia"), j));
+                }
+            }
+        }
+        p.extend(XYZ.iter().zip(self.tool_offset).map(|(a, v)| (format!("tool.offset.{a}"), v)));
+        p
+    }
+
+    /// Canonical text of everything generated code bakes in; equal texts mean one
+    /// generated crate serves both specs.
+    pub fn structure(&self) -> String {
+        let mut s = format!("{STRUCTURE_HEADER}\n");
+        for b in &self.bodies {
+            s += &format!("body {}\n", b.name);
+            for d in &b.joint {
+                let kind = match d.kind {
+                    DofKind::Actuated => "actuated",
+                    DofKind::Elastic => "elastic",
+                };
+                s += &format!("dof {} {} {} {}\n", b.name, d.axis, kind, d.spring.law());
+            }
+        }
+        s += &format!("tool {}\noutputs {}\n", self.tool_body, self.outputs.join(" "));
+        s
+    }
+
+    /// The parameter vector in the order of `names` (a generated robot's
+    /// `parameter_names`); an error names what is missing.
+    pub fn parameter_vector(&self, names: &[&str]) -> Result<Vec<f64>, String> {
+        let own = self.parameters();
+        names
+            .iter()
+            .map(|n| {
+                own.iter()
+                    .find(|(m, _)| m == n)
+                    .map(|(_, v)| *v)
+                    .ok_or_else(|| format!("the spec has no parameter {n}"))
+            })
+            .collect()
+    }
+}
+
+/// Parse and validate spec text; `source` names it in messages.
+pub fn parse(text: &str, source: &str) -> Result<RobotSpec, SpecError> {
+    let docs = yaml_rust2::YamlLoader::load_from_str(text).map_err(|e| SpecError {
+        source: source.to_owned(),
+        problems: vec![format!(
+            "line {}, column {}: invalid YAML: {}",
+            e.marker().line(),
+            e.marker().col() + 1,
+            e.info()
+        )],
+    })?;
+    match docs.as_slice() {
+        [doc] => validate(doc, source),
+        [] => validate(&yaml_rust2::Yaml::Null, source),
+        _ => Err(SpecError { source: source.to_owned(), problems: vec!["more than one YAML document".into()] }),
+    }
+}
+
+/// Read, parse and validate a spec file.
+pub fn load(path: &Path) -> Result<RobotSpec, SpecError> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SpecError {
+        source: source.clone(),
+        problems: vec![format!("cannot read file: {e}")],
+    })?;
+    parse(&text, &source)
+}

@@ -1,0 +1,210 @@
+//! Every generated Jacobian against central finite differences of its generated
+//! function, for every robot in `generated/`, at random states and parameters.
+
+use flexdae_model::{Model, State};
+use flexdae_robots::{ROBOTS, RobotVisitor};
+use flexdae_tests::{dynamic, finite_difference, random_parameters, random_state, random_vector, relative_error, rng};
+use nalgebra::{DMatrix, DVector, SVector};
+
+const TOLERANCE: f64 = 1e-6;
+const SAMPLES: u64 = 20;
+
+/// `Ok(error)` if the analytic Jacobian matches the finite differences.
+fn check(what: &str, analytic: &DMatrix<f64>, fd: &DMatrix<f64>) -> Result<f64, String> {
+    let floor = 1e-6 * analytic.amax().max(fd.amax()).max(1e-300);
+    let error = relative_error(analytic, fd, floor);
+    if error < TOLERANCE {
+        Ok(error)
+    } else {
+        Err(format!("{what}: relative error {error:.3e} >= {TOLERANCE:.0e}"))
+    }
+}
+
+fn dvec<const K: usize>(v: &SVector<f64, K>) -> DVector<f64> {
+    DVector::from_column_slice(v.as_slice())
+}
+
+fn svec<const K: usize>(v: &DVector<f64>) -> SVector<f64, K> {
+    SVector::from_column_slice(v.as_slice())
+}
+
+/// Which argument of the arm residual a finite difference perturbs.
+#[derive(Clone, Copy, Debug)]
+enum Arg {
+    QA,
+    QM,
+    VA,
+    VM,
+    AA,
+}
+
+fn residual_fd<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    x: &State<N, M>,
+    a_a: &SVector<f64, N>,
+    arg: Arg,
+) -> DMatrix<f64> {
+    let base = match arg {
+        Arg::QA => dvec(&x.q_a),
+        Arg::QM => dvec(&x.q_m),
+        Arg::VA => dvec(&x.v_a),
+        Arg::VM => dvec(&x.v_m),
+        Arg::AA => dvec(a_a),
+    };
+    finite_difference(
+        |v| {
+            let (mut y, mut a) = (*x, *a_a);
+            match arg {
+                Arg::QA => y.q_a = svec(v),
+                Arg::QM => y.q_m = svec(v),
+                Arg::VA => y.v_a = svec(v),
+                Arg::VM => y.v_m = svec(v),
+                Arg::AA => a = svec(v),
+            }
+            dvec(&robot.arm_residual(&y, &a))
+        },
+        &base,
+    )
+}
+
+/// The checks at one random sample; each entry the name and the result.
+fn sample_checks<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed: u64) -> Vec<Result<f64, String>> {
+    let mut rng = rng(seed);
+    let x: State<N, M> = random_state(&mut rng);
+    let a_a: SVector<f64, N> = random_vector(&mut rng, 5.0);
+    let jac = robot.arm_residual_jacobians(&x, &a_a);
+    let mut results = vec![
+        check("dr/dq_a", &dynamic(&jac.dq_a), &residual_fd(robot, &x, &a_a, Arg::QA)),
+        check("dr/dq_m", &dynamic(&jac.dq_m), &residual_fd(robot, &x, &a_a, Arg::QM)),
+        check("dr/dv_a", &dynamic(&jac.dv_a), &residual_fd(robot, &x, &a_a, Arg::VA)),
+        check("dr/dv_m", &dynamic(&jac.dv_m), &residual_fd(robot, &x, &a_a, Arg::VM)),
+        check("dr/da_a = M_a", &dynamic(&robot.mass_matrix(&x.q_a)), &residual_fd(robot, &x, &a_a, Arg::AA)),
+    ];
+    let output_fd = finite_difference(|q| dvec(&robot.output(&svec(q))), &dvec(&x.q_a));
+    results.push(check("dZ/dq_a", &dynamic(&robot.output_jacobian(&x.q_a)), &output_fd));
+
+    // Output derivatives: along q(t) = q0 + v t + a t^2/2 + j t^3/6 + s t^4/24,
+    // d/dt Z^[k] (finite difference in t) must equal Z^[k+1].
+    let (j_a, s_a): (SVector<f64, N>, SVector<f64, N>) = (random_vector(&mut rng, 20.0), random_vector(&mut rng, 100.0));
+    let derivatives_at = |t: f64| {
+        let q = x.q_a + x.v_a * t + a_a * (t * t / 2.0) + j_a * (t.powi(3) / 6.0) + s_a * (t.powi(4) / 24.0);
+        let v = x.v_a + a_a * t + j_a * (t * t / 2.0) + s_a * (t.powi(3) / 6.0);
+        let a = a_a + j_a * t + s_a * (t * t / 2.0);
+        let j = j_a + s_a * t;
+        let [z1, z2, z3, z4] = robot.output_derivatives(&q, &v, &a, &j, &s_a);
+        [robot.output(&q), z1, z2, z3, z4]
+    };
+    let at0 = derivatives_at(0.0);
+    for k in 0..4 {
+        let fd = finite_difference(|t| dvec(&derivatives_at(t[0])[k]), &DVector::from_element(1, 0.0));
+        let analytic = DMatrix::from_column_slice(M, 1, at0[k + 1].as_slice());
+        results.push(check(&format!("Z^[{}]", k + 1), &analytic, &fd));
+    }
+    results
+}
+
+/// The generated functions agree with each other where they overlap.
+fn consistency<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed: u64) -> Vec<String> {
+    let mut rng = rng(seed);
+    let x: State<N, M> = random_state(&mut rng);
+    let a_a: SVector<f64, N> = random_vector(&mut rng, 5.0);
+    let a_m: SVector<f64, M> = random_vector(&mut rng, 5.0);
+    let m_a = robot.mass_matrix(&x.q_a);
+    let (c, g) = (robot.coriolis(&x.q_a, &x.v_a), robot.gravity(&x.q_a));
+    let (tau_a, tau_m) = robot.spring_forces(&x);
+    let terms = robot.dynamics_terms(&x);
+    let scale = |v: f64| 1e-10 * v.max(1.0);
+    let mut problems = Vec::new();
+    let mut expect = |what: &str, error: f64, size: f64| {
+        if error > scale(size) {
+            problems.push(format!("{what}: differs by {error:.3e}"));
+        }
+    };
+    let residual = robot.arm_residual(&x, &a_a);
+    let composed = m_a * a_a - c - g - tau_a;
+    expect("r = M_a a - c - g - tau_a", (residual - composed).amax(), composed.amax());
+    expect("dynamics_terms.m_a", (terms.m_a - m_a).amax(), m_a.amax());
+    expect("dynamics_terms.rhs_a", (terms.rhs_a - (c + g + tau_a)).amax(), terms.rhs_a.amax());
+    expect("dynamics_terms.tau_m", (terms.tau_m - tau_m).amax(), tau_m.amax());
+    let u = robot.motor_torque(&x, &a_m);
+    let u_expected = terms.m_m.component_mul(&a_m) - tau_m;
+    expect("u = M_m a_m - tau_m", (u - u_expected).amax(), u_expected.amax());
+    expect("M_a symmetric", (m_a - m_a.transpose()).amax(), m_a.amax());
+    let (position, _) = robot.tool_pose(&x.q_a);
+    for (i, name) in R::INFO.outputs.iter().enumerate() {
+        if let Some(axis) = ["x", "y", "z"].iter().position(|a| a == name) {
+            expect("Z position = tool position", (robot.output(&x.q_a)[i] - position[axis]).abs(), 1.0);
+        }
+    }
+    problems
+}
+
+struct AllChecks {
+    seed: u64,
+}
+
+impl RobotVisitor for AllChecks {
+    type Output = (Vec<String>, f64);
+
+    fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
+        let mut failures = consistency(&robot, self.seed);
+        let mut worst: f64 = 0.0;
+        for result in sample_checks(&robot, self.seed) {
+            match result {
+                Ok(e) => worst = worst.max(e),
+                Err(e) => failures.push(e),
+            }
+        }
+        (failures, worst)
+    }
+}
+
+#[test]
+fn every_generated_jacobian_matches_finite_differences() {
+    assert!(!ROBOTS.is_empty(), "no generated robots");
+    let mut failures = Vec::new();
+    for info in ROBOTS {
+        let mut worst: f64 = 0.0;
+        for sample in 0..SAMPLES {
+            let seed = 1000 * sample + info.dofs.len() as u64;
+            let params = random_parameters(info, &mut rng(seed));
+            let (problems, error) = flexdae_robots::visit(info.name, &params, AllChecks { seed })
+                .expect("listed robot")
+                .expect("valid parameters");
+            failures.extend(problems.into_iter().map(|p| format!("{} sample {sample}: {p}", info.name)));
+            worst = worst.max(error);
+        }
+        println!("{}: worst relative Jacobian error {worst:.2e} over {SAMPLES} samples", info.name);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A Jacobian with one wrong entry must fail the same check.
+struct CorruptedJacobian;
+
+impl RobotVisitor for CorruptedJacobian {
+    type Output = Vec<Result<f64, String>>;
+
+    fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
+        let mut rng = rng(7);
+        let x: State<N, M> = random_state(&mut rng);
+        let a_a: SVector<f64, N> = random_vector(&mut rng, 5.0);
+        let fd = residual_fd(&robot, &x, &a_a, Arg::QA);
+        let correct = dynamic(&robot.arm_residual_jacobians(&x, &a_a).dq_a);
+        let mut wrong = correct.clone();
+        let (i, j) = (N - 1, 0);
+        wrong[(i, j)] += 1e-4 * correct.column(j).amax().max(1.0);
+        vec![check("correct", &correct, &fd), check("corrupted", &wrong, &fd)]
+    }
+}
+
+#[test]
+fn a_wrong_jacobian_entry_is_detected() {
+    for info in ROBOTS {
+        let params = info.nominal_parameters.to_vec();
+        let results = flexdae_robots::visit(info.name, &params, CorruptedJacobian).unwrap().unwrap();
+        assert!(results[0].is_ok(), "{}: {:?}", info.name, results[0]);
+        let err = results[1].as_ref().expect_err("a corrupted entry must fail the check");
+        assert!(err.contains("corrupted"), "{err}");
+    }
+}

@@ -1,0 +1,105 @@
+//! Spec validation on the Rust side: one failing fixture per error class (the
+//! same fixtures the Python stage's tests read), and every spec in
+//! `robot-specs/` agreeing with the crate generated from it.
+
+use flexdae_robots::ROBOTS;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_path_buf()
+}
+
+fn yaml_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn every_invalid_fixture_is_rejected_with_its_message() {
+    let files = yaml_files(&repo().join("tests/specs/invalid"));
+    assert!(files.len() >= 20, "expected the full set of fixtures, found {}", files.len());
+    let mut failures = Vec::new();
+    for path in files {
+        let text = fs::read_to_string(&path).unwrap();
+        let expect = text
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("# expect: "))
+            .unwrap_or_else(|| panic!("{}: first line must be '# expect: ...'", path.display()));
+        match flexdae_spec::load(&path) {
+            Ok(_) => failures.push(format!("{}: accepted, expected '{expect}'", path.display())),
+            Err(e) => {
+                let message = e.to_string();
+                let source = path.display().to_string();
+                if !message.contains(expect) {
+                    failures.push(format!("{}: expected '{expect}', got:\n{message}", path.display()));
+                }
+                if !message.lines().all(|l| l.starts_with(&source)) {
+                    failures.push(format!("{}: every line must name the file:\n{message}", path.display()));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_robot_spec_matches_its_generated_crate() {
+    let files = yaml_files(&repo().join("robot-specs"));
+    assert!(!files.is_empty());
+    for path in files {
+        let spec = flexdae_spec::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let info = flexdae_robots::find_by_name(&spec.name)
+            .unwrap_or_else(|| panic!("{}: no generated crate named {}", path.display(), spec.name));
+        // the Rust reading of the spec gives the same structure and parameters as the Python one
+        assert_eq!(spec.structure(), info.structure, "{}", path.display());
+        let params = spec.parameters();
+        let names: Vec<&str> = params.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, info.parameter_names, "{}", path.display());
+        let values: Vec<f64> = params.iter().map(|(_, v)| *v).collect();
+        assert_eq!(values, info.nominal_parameters, "{}: generated nominal values are stale", path.display());
+        assert_eq!(spec.n_dofs(), info.dofs.len());
+        assert_eq!(spec.n_motors(), info.motors.len());
+    }
+    assert!(ROBOTS.len() >= 2);
+}
+
+#[test]
+fn yaml_1_2_numbers_are_numbers() {
+    let text = fs::read_to_string(repo().join("robot-specs/planar5dof.yaml")).unwrap();
+    assert!(text.contains("stiffness: 1.0e5"), "the fixture relies on an exponent-form float");
+    let spec = flexdae_spec::parse(&text, "planar5dof").unwrap();
+    let (_, dof) = spec.dofs().next().unwrap();
+    assert_eq!(dof.spring, flexdae_spec::Spring::Linear { k: 1.0e5 });
+    // integers are numbers too
+    let spec = flexdae_spec::parse(&text.replace("mass: 100.0", "mass: 100"), "int").unwrap();
+    assert_eq!(spec.bodies[0].mass, 100.0);
+}
+
+#[test]
+fn planar_inertia_only_warns_about_the_triangle_inequality() {
+    let spec = flexdae_spec::load(&repo().join("robot-specs/planar5dof.yaml")).unwrap();
+    assert_eq!(spec.warnings.len(), 3, "{:?}", spec.warnings);
+    assert!(spec.warnings[0].starts_with("bodies[0].inertia: principal moments violate the triangle inequality"));
+}
+
+#[test]
+fn several_problems_are_all_reported() {
+    let text = "name: x\ngravity: [0, 0]\nbodies: []\ntool: {body: a, outputs: [x]}\nextra: 1\n";
+    let err = flexdae_spec::parse(text, "multi.yaml").unwrap_err();
+    let lines: Vec<&str> = err.problems.iter().map(String::as_str).collect();
+    assert_eq!(
+        lines,
+        [
+            "extra: unknown key (allowed: name, gravity, bodies, tool)",
+            "gravity: expected a list of 3 numbers, got a list of 2",
+            "bodies: expected a non-empty list of bodies, got a list of 0",
+        ]
+    );
+}
