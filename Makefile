@@ -10,7 +10,7 @@ help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
 	@echo "make generate-all                              regenerate every robot in robot-specs/"
 	@echo "make check-generated                           regenerate into a scratch folder and diff with generated/"
-	@echo "make demo                                      the main job (see README, Status)"
+	@echo "make demo                                      the paper's simulation example (out/paper/)"
 	@echo "make test                                      the whole test suite (what CI runs)"
 
 # The Python environment of the code generator, from pinned requirements.
@@ -45,9 +45,6 @@ test: venv
 	cargo test --quiet --doc -p flexdae-tests
 	cargo nextest run --workspace --no-fail-fast
 
-# Until the feedforward solver lands: the paper's robot at its linearisation point
-# (Section III-B: q_y1 = q_m1 = 0, q_y2 = q_m2 = 0.3, q_y3 = 0), at rest.
+# The main job: the paper's Section IX example (table, out/paper/results.json, CSV, SVG plots).
 demo:
-	@mkdir -p out
-	@echo '{"states": [{"q_a": [0, 0.3, 0], "q_m": [0, 0.3], "v_a": [0, 0, 0], "v_m": [0, 0], "a_a": [0, 0, 0]}]}' > out/linearisation-point.json
-	cargo run --quiet --release -p flexdae -- eval --spec robot-specs/planar5dof.yaml --states out/linearisation-point.json
+	cargo run --quiet --release -p flexdae -- demo --experiment experiments/paper.yaml --out out/paper

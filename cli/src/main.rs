@@ -4,6 +4,7 @@
 //! model whose structure matches the spec, with the spec's parameter values, at
 //! the given states and prints the results as JSON.
 
+mod demo;
 mod eval;
 mod robot;
 
@@ -29,12 +30,22 @@ enum Command {
         #[arg(long)]
         states: PathBuf,
     },
+    /// Run the paper's simulation example: table, results.json, CSV signals and plots.
+    Demo {
+        /// Experiment file (YAML).
+        #[arg(long, default_value = "experiments/paper.yaml")]
+        experiment: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/paper")]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
+        Command::Demo { experiment, out } => demo::run_demo(&experiment, &out),
     };
     match result {
         Ok(output) => {

@@ -153,7 +153,7 @@ pub struct DynamicsTerms<const N: usize, const M: usize> {
 /// A generated robot model: `N` arm DOFs, `M` motors and outputs.
 ///
 /// Every method is allocation-free straight-line arithmetic.
-pub trait Model<const N: usize, const M: usize>: Sized {
+pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
     /// Static description (names, structure, nominal parameters).
     const INFO: &'static RobotInfo;
 

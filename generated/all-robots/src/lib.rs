@@ -7,6 +7,7 @@ use flexdae_model::{Model, ParameterError, RobotInfo};
 /// Static descriptions of all generated robots, sorted by name.
 pub static ROBOTS: &[&RobotInfo] = &[
     &flexdae_planar5dof::INFO,
+    &flexdae_planar5dof_fj::INFO,
     &flexdae_spatial3r::INFO,
 ];
 /// Something done with one robot model, whatever its dimensions.
@@ -38,6 +39,12 @@ pub fn visit<V: RobotVisitor>(
         "planar5dof" => {
             Some(
                 flexdae_planar5dof::Planar5dof::from_parameters(parameters)
+                    .map(|r| visitor.visit(r)),
+            )
+        }
+        "planar5dof_fj" => {
+            Some(
+                flexdae_planar5dof_fj::Planar5dofFj::from_parameters(parameters)
                     .map(|r| visitor.visit(r)),
             )
         }

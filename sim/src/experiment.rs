@@ -1,0 +1,310 @@
+//! The paper's Section IX experiment, described by a YAML file
+//! (`experiments/paper.yaml`): every method x tool-mass error x sample time.
+
+use crate::hold::Hold;
+use crate::path::{CirclePath, OutputMap};
+use crate::pid::PidGains;
+use crate::plant::Accuracy;
+use crate::profile::SnapProfile;
+use crate::run::{LoopSetup, Outcome, References, closed_loop, dae_references, sample_outputs};
+use flexdae_model::Model;
+use flexdae_solver::Startup;
+use nalgebra::{SVector, Vector3};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The experiment file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Spec of the controller's model and the nominal plant (relative to the file).
+    pub robot: String,
+    /// Spec of the flexible-joint model (unactuated DOFs rigid), for FJFFW.
+    pub flexible_joint_robot: String,
+    /// Parameter varied by the tool-mass error.
+    pub tool_mass_parameter: String,
+    /// Arm configuration near the start, selecting the branch of the rest state.
+    pub initial_configuration: Vec<f64>,
+    /// The test path.
+    pub path: PathSpec,
+    /// Time simulated after the reference stops.
+    pub settle_time: f64,
+    /// Sample times of the controller and the feedforward.
+    pub sample_times: Vec<f64>,
+    /// Tool-mass errors of the plant, kg.
+    pub tool_mass_deltas: Vec<f64>,
+    /// The higher BDF order to compare with the paper's order 1.
+    pub best_order: usize,
+    /// Hold rule of each feedforward.
+    pub holds: Holds,
+    /// Motor PID design.
+    pub pid: PidSpec,
+    /// Points per sample at which the path error is checked.
+    pub points_per_sample: usize,
+    /// The paper's figures, printed beside the results.
+    #[serde(default)]
+    pub paper: Vec<PaperFigure>,
+}
+
+/// The circle and its motion profile.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathSpec {
+    /// Radius, m.
+    pub radius: f64,
+    /// Path speed, m/s.
+    pub speed: f64,
+    /// Path acceleration, m/s^2.
+    pub acceleration: f64,
+    /// Duration of each acceleration S-curve, s.
+    pub ramp_time: f64,
+    /// Number of turns.
+    pub turns: f64,
+    /// Direction from the start point to the centre.
+    pub toward_centre: [f64; 3],
+    /// Direction of motion at the start.
+    pub heading: [f64; 3],
+}
+
+/// Hold rules per method.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Holds {
+    /// DAE feedforward, order 1.
+    pub dae_bdf1: Hold,
+    /// DAE feedforward, the best order.
+    pub dae_best: Hold,
+    /// Flexible-joint feedforward.
+    pub fjffw: Hold,
+}
+
+/// Diagonal PID: three real closed-loop poles at `-bandwidth` on each motor inertia.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidSpec {
+    /// rad/s.
+    pub bandwidth: f64,
+}
+
+/// One figure of the paper.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperFigure {
+    /// `dae-bdf1`, `fjffw`, ...
+    pub method: String,
+    /// Sample time.
+    pub h: f64,
+    /// `nominal` or `load` (worst of the tool-mass errors).
+    pub case: String,
+    /// Maximum path error, mm.
+    pub max_path_error_mm: f64,
+}
+
+impl Experiment {
+    /// Read an experiment file; the error names the file and the field.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        experiment.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(experiment)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{name}: must be positive (got {v})")) }
+        };
+        positive("path.radius", self.path.radius)?;
+        positive("path.turns", self.path.turns)?;
+        positive("pid.bandwidth", self.pid.bandwidth)?;
+        if !(self.settle_time.is_finite() && self.settle_time >= 0.0) {
+            return Err(format!("settle_time: must be >= 0 (got {})", self.settle_time));
+        }
+        for h in &self.sample_times {
+            positive("sample_times", *h)?;
+        }
+        if !(1..=6).contains(&self.best_order) {
+            return Err(format!("best_order: must be 1 to 6 (got {})", self.best_order));
+        }
+        if self.points_per_sample == 0 {
+            return Err("points_per_sample: must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    /// The path angle profile.
+    pub fn profile(&self) -> Result<SnapProfile, String> {
+        let p = &self.path;
+        SnapProfile::new(
+            2.0 * std::f64::consts::PI * p.turns,
+            p.speed / p.radius,
+            p.acceleration / p.radius,
+            p.ramp_time,
+        )
+        .map_err(|e| format!("path: {e}"))
+    }
+}
+
+/// Feedforward methods compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The DAE feedforward with BDF of this order.
+    Dae(usize),
+    /// Flexible-joint feedforward (the unactuated DOFs regarded as rigid), BDF 1.
+    FlexibleJoint,
+    /// PID alone, its references from the rigid inverse kinematics.
+    PidOnly,
+}
+
+impl Method {
+    /// Name in results: `dae-bdf1`, `dae-bdf4`, `fjffw`, `pid`.
+    pub fn name(&self) -> String {
+        match self {
+            Self::Dae(k) => format!("dae-bdf{k}"),
+            Self::FlexibleJoint => "fjffw".into(),
+            Self::PidOnly => "pid".into(),
+        }
+    }
+}
+
+/// The result of one case.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseResult {
+    /// Method name.
+    pub method: String,
+    /// Sample time.
+    pub h: f64,
+    /// Tool-mass error of the plant.
+    pub tool_mass_delta_kg: f64,
+    /// Hold rule of the feedforward torque.
+    pub hold: String,
+    /// Largest path error during the motion, mm.
+    pub max_path_error_mm: f64,
+    /// Largest path error including the settling time, mm.
+    pub max_path_error_whole_run_mm: f64,
+    /// Largest `|Gamma(q_a) - Z_d|` of the feedforward's own solution, m.
+    pub max_constraint_residual_m: f64,
+    /// Mean Newton iterations per feedforward step.
+    pub newton_iterations_mean: f64,
+    /// Feedforward solve time, s (the whole trajectory).
+    #[serde(skip)]
+    pub feedforward_seconds: f64,
+    /// The run, sample by sample.
+    #[serde(skip)]
+    pub outcome: Option<Outcome>,
+}
+
+/// Everything the experiment needs of its two models.
+pub struct Models<R, J> {
+    /// The controller's model (also the nominal plant) with the spec's parameters.
+    pub robot: R,
+    /// The flexible-joint model.
+    pub flexible_joint: J,
+}
+
+/// Run every case; `progress` hears of each as it finishes.
+pub fn run_all<R, J, const N: usize, const M: usize, const NJ: usize, const MJ: usize>(
+    experiment: &Experiment,
+    models: &Models<R, J>,
+    mut progress: impl FnMut(&CaseResult, usize, usize),
+) -> Result<(CirclePath, Vec<CaseResult>), String>
+where
+    R: Model<N, M> + Clone,
+    J: Model<NJ, MJ> + Clone,
+{
+    if MJ != M || NJ != M {
+        return Err(format!("the flexible-joint model must have {M} DOFs and motors, like the robot's motors (has {NJ} and {MJ})"));
+    }
+    if experiment.initial_configuration.len() != N {
+        return Err(format!(
+            "initial_configuration: {} values for a robot with {N} arm DOFs",
+            experiment.initial_configuration.len()
+        ));
+    }
+    let guess = SVector::<f64, N>::from_column_slice(&experiment.initial_configuration);
+    // the flexible-joint model's DOFs are the robot's actuated ones
+    let motor_dofs: Vec<usize> = R::INFO
+        .motors
+        .iter()
+        .map(|m| R::INFO.dofs.iter().position(|d| d == m).expect("motors are DOFs"))
+        .collect();
+    let fj_guess = SVector::<f64, NJ>::from_fn(|i, _| motor_dofs.get(i).map_or(0.0, |&k| guess[k]));
+
+    let start = models.robot.tool_pose(&guess).0;
+    let p = &experiment.path;
+    let path = CirclePath::through(
+        start,
+        Vector3::from(p.toward_centre),
+        Vector3::from(p.heading),
+        p.radius,
+        experiment.profile()?,
+    );
+    let map = OutputMap::<M>::new(R::INFO.outputs, &models.robot.output(&guess));
+    let motion_end = path.duration();
+    let mass_index = R::INFO
+        .parameter_index(&experiment.tool_mass_parameter)
+        .ok_or_else(|| format!("tool_mass_parameter: the robot has no parameter {}", experiment.tool_mass_parameter))?;
+    let motor_inertia: Vec<f64> = models.robot.dynamics_terms(&flexdae_model::State::zeros()).m_m.iter().copied().collect();
+    let gains: [PidGains; M] = std::array::from_fn(|j| PidGains::triple_pole(motor_inertia[j], experiment.pid.bandwidth));
+
+    let methods = [Method::Dae(1), Method::Dae(experiment.best_order), Method::FlexibleJoint, Method::PidOnly];
+    let total = methods.len() * experiment.sample_times.len() * experiment.tool_mass_deltas.len();
+    let mut results = Vec::with_capacity(total);
+    for &h in &experiment.sample_times {
+        let samples = ((motion_end + experiment.settle_time) / h).ceil() as usize;
+        let z = sample_outputs(&path, &map, h, samples);
+        for method in methods {
+            let clock = std::time::Instant::now();
+            let (refs, hold): (References<M>, Hold) = match method {
+                Method::Dae(k) => {
+                    let hold = if k == 1 { experiment.holds.dae_bdf1 } else { experiment.holds.dae_best };
+                    (dae_references(models.robot.clone(), &z, h, k, Startup::AtRest, hold, &guess)?.0, hold)
+                }
+                Method::FlexibleJoint | Method::PidOnly => {
+                    let hold = experiment.holds.fjffw;
+                    let zj: Vec<SVector<f64, MJ>> = z.iter().map(|v| SVector::from_column_slice(v.as_slice())).collect();
+                    let (fj, states) = dae_references(models.flexible_joint.clone(), &zj, h, 1, Startup::AtRest, hold, &fj_guess)?;
+                    let fj: References<M> = fj.recast();
+                    if method == Method::PidOnly {
+                        // rigid inverse kinematics: the flexible-joint model's arm angles, no torque
+                        let zeros = vec![SVector::zeros(); fj.u.len()];
+                        let rigid = states.iter().map(|x| SVector::from_column_slice(x.q_a.as_slice())).collect();
+                        let pid_only = References { u: zeros.clone(), held: zeros, q_m: rigid, ..fj };
+                        (pid_only, Hold::Sample)
+                    } else {
+                        (fj, hold)
+                    }
+                }
+            };
+            let feedforward_seconds = clock.elapsed().as_secs_f64();
+            for &delta in &experiment.tool_mass_deltas {
+                let mut params = models.robot.parameters().to_vec();
+                params[mass_index] += delta;
+                let plant = R::from_parameters(&params).map_err(|e| e.to_string())?;
+                let setup = LoopSetup {
+                    h,
+                    pid: Some(&gains),
+                    motion_end,
+                    points: experiment.points_per_sample,
+                    accuracy: Accuracy::default(),
+                };
+                let outcome = closed_loop(plant, &guess, &path, &map, &refs, &setup)
+                    .map_err(|e| format!("{} h={h} tool {delta:+} kg: {e}", method.name()))?;
+                let result = CaseResult {
+                    method: method.name(),
+                    h,
+                    tool_mass_delta_kg: delta,
+                    hold: hold.name().into(),
+                    max_path_error_mm: outcome.max_path_error_motion * 1e3,
+                    max_path_error_whole_run_mm: outcome.max_path_error_whole_run * 1e3,
+                    max_constraint_residual_m: if method == Method::PidOnly { f64::NAN } else { refs.max_constraint_residual },
+                    newton_iterations_mean: refs.mean_iterations,
+                    feedforward_seconds,
+                    outcome: Some(outcome),
+                };
+                progress(&result, results.len() + 1, total);
+                results.push(result);
+            }
+        }
+    }
+    Ok((path, results))
+}

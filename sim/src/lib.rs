@@ -1,0 +1,15 @@
+//! Simulation around the feedforward: reference paths, the plant (the "real"
+//! robot, whose parameters may differ from the controller's model), motor
+//! PID, torque holds and the paper's Section IX experiment.
+
+#![deny(missing_docs)]
+
+pub mod analysis;
+pub mod experiment;
+pub mod hold;
+pub mod path;
+pub mod pid;
+pub mod plant;
+pub mod profile;
+pub mod report;
+pub mod run;

@@ -1,0 +1,251 @@
+//! Rest-to-rest motion profiles `s(t)` with their first four derivatives.
+
+use std::fmt;
+
+/// A rest-to-rest motion: at rest before 0 and after [`Motion::duration`].
+pub trait Motion {
+    /// `[s, s', s'', s''', s'''']` at time `t`.
+    fn at(&self, t: f64) -> [f64; 5];
+    /// Time at which the motion ends.
+    fn duration(&self) -> f64;
+    /// Times at which `s''''` jumps (its derivatives below are continuous).
+    fn switch_times(&self) -> Vec<f64>;
+}
+
+/// `s(t) = distance * p(t / T)` with the degree-9 polynomial `p` whose first four
+/// derivatives vanish at both ends: `s` to `s''''` are continuous everywhere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PolynomialStep {
+    /// Total distance.
+    pub distance: f64,
+    /// Duration `T`.
+    pub time: f64,
+}
+
+impl Motion for PolynomialStep {
+    fn at(&self, t: f64) -> [f64; 5] {
+        let tau = (t / self.time).clamp(0.0, 1.0);
+        // p = 126 t^5 - 420 t^6 + 540 t^7 - 315 t^8 + 70 t^9, and its derivatives
+        let c = [0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0];
+        let mut out = [0.0; 5];
+        for (k, slot) in out.iter_mut().enumerate() {
+            let mut value = 0.0;
+            for (power, coefficient) in c.iter().enumerate().skip(k) {
+                let falling: f64 = (0..k).map(|i| (power - i) as f64).product();
+                value += coefficient * falling * tau.powi((power - k) as i32);
+            }
+            *slot = self.distance * value / self.time.powi(k as i32);
+        }
+        out
+    }
+
+    fn duration(&self) -> f64 {
+        self.time
+    }
+
+    fn switch_times(&self) -> Vec<f64> {
+        Vec::new()
+    }
+}
+
+/// A motion `s(t)` from rest to rest whose fourth derivative (snap) is
+/// piecewise constant, so `s, s', s'', s'''` are continuous (the paper's Fig. 6).
+///
+/// The speed rises to `speed` in an acceleration phase whose acceleration is an
+/// S-curve up to `acceleration`, a plateau, and an S-curve down; each S-curve
+/// takes `ramp_time` (snap `+S` then `-S`). Cruise, then the mirror image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SnapProfile {
+    /// `(start time, duration, snap)` of each segment.
+    segments: Vec<(f64, f64, f64)>,
+    /// `[s, s', s'', s''']` at the start of each segment.
+    starts: Vec<[f64; 4]>,
+    /// Total distance.
+    pub distance: f64,
+}
+
+/// Why a profile cannot be built.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProfileError {
+    /// A limit is not a positive finite number.
+    NotPositive(&'static str, f64),
+    /// The distance is too short to reach the speed (the cruise would be negative).
+    TooShort {
+        /// Distance asked for.
+        distance: f64,
+        /// Distance the acceleration and deceleration phases alone cover.
+        needed: f64,
+    },
+}
+
+impl fmt::Display for ProfileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotPositive(what, v) => write!(f, "{what} must be positive and finite (got {v})"),
+            Self::TooShort { distance, needed } => write!(
+                f,
+                "distance {distance} is shorter than the {needed} that accelerating to the speed and back needs"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ProfileError {}
+
+fn advance(s: [f64; 4], snap: f64, t: f64) -> [f64; 4] {
+    let [p, v, a, j] = s;
+    [
+        p + v * t + a * t * t / 2.0 + j * t.powi(3) / 6.0 + snap * t.powi(4) / 24.0,
+        v + a * t + j * t * t / 2.0 + snap * t.powi(3) / 6.0,
+        a + j * t + snap * t * t / 2.0,
+        j + snap * t,
+    ]
+}
+
+impl SnapProfile {
+    /// A profile over `distance` with the given peak speed and acceleration and
+    /// the duration of each acceleration S-curve. If the speed is reached before
+    /// the acceleration plateau, the acceleration peak is lowered to fit.
+    pub fn new(distance: f64, speed: f64, acceleration: f64, ramp_time: f64) -> Result<Self, ProfileError> {
+        for (what, v) in [("distance", distance), ("speed", speed), ("acceleration", acceleration), ("ramp time", ramp_time)] {
+            if v.is_nan() || v <= 0.0 || v.is_infinite() {
+                return Err(ProfileError::NotPositive(what, v));
+            }
+        }
+        let (mut peak, mut plateau) = (acceleration, speed / acceleration - ramp_time);
+        if plateau < 0.0 {
+            plateau = 0.0;
+            peak = speed / ramp_time;
+        }
+        let snap = 4.0 * peak / (ramp_time * ramp_time);
+        let half = ramp_time / 2.0;
+        let accel_distance = speed * (2.0 * ramp_time + plateau) / 2.0;
+        let cruise = (distance - 2.0 * accel_distance) / speed;
+        if cruise < 0.0 {
+            return Err(ProfileError::TooShort { distance, needed: 2.0 * accel_distance });
+        }
+        let accelerate = [(half, snap), (half, -snap), (plateau, 0.0), (half, -snap), (half, snap)];
+        let mut pieces: Vec<(f64, f64)> = accelerate.to_vec();
+        pieces.push((cruise, 0.0));
+        pieces.extend(accelerate.iter().map(|&(d, s)| (d, -s)));
+        let (mut segments, mut starts) = (Vec::new(), Vec::new());
+        let (mut t, mut state) = (0.0, [0.0; 4]);
+        for (duration, s) in pieces.into_iter().filter(|(d, _)| *d > 0.0) {
+            segments.push((t, duration, s));
+            starts.push(state);
+            state = advance(state, s, duration);
+            t += duration;
+        }
+        Ok(Self { segments, starts, distance })
+    }
+
+}
+
+impl Motion for SnapProfile {
+    fn duration(&self) -> f64 {
+        self.segments.last().map_or(0.0, |&(t, d, _)| t + d)
+    }
+
+    fn switch_times(&self) -> Vec<f64> {
+        let mut times: Vec<f64> = self.segments.iter().map(|&(t, _, _)| t).collect();
+        times.push(self.duration());
+        times
+    }
+
+    fn at(&self, t: f64) -> [f64; 5] {
+        if t <= 0.0 || self.segments.is_empty() {
+            return [0.0; 5];
+        }
+        let i = self.segments.partition_point(|&(start, _, _)| start <= t).saturating_sub(1);
+        let (start, duration, snap) = self.segments[i];
+        if t >= start + duration && i + 1 == self.segments.len() {
+            return [self.distance, 0.0, 0.0, 0.0, 0.0];
+        }
+        let [p, v, a, j] = advance(self.starts[i], snap, t - start);
+        [p, v, a, j, snap]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polynomial_step_is_rest_to_rest_and_consistent() {
+        let p = PolynomialStep { distance: 2.0, time: 0.5 };
+        assert_eq!(p.at(0.0), [0.0; 5]);
+        let end = p.at(0.5);
+        assert!((end[0] - 2.0).abs() < 1e-12 && end[1..].iter().all(|v| v.abs() < 1e-9), "{end:?}");
+        let h = 1e-6;
+        for t in [0.05, 0.2, 0.41] {
+            let (a, b, s) = (p.at(t - h), p.at(t + h), p.at(t));
+            for k in 0..4 {
+                assert!(((b[k] - a[k]) / (2.0 * h) - s[k + 1]).abs() < 1e-5 * (1.0 + s[k + 1].abs()), "t={t} k={k}");
+            }
+        }
+    }
+
+    fn paper() -> SnapProfile {
+        // the circle of 25 mm: angle 2 pi, 0.5 m/s and 15 m/s^2 on the path
+        SnapProfile::new(2.0 * std::f64::consts::PI, 0.5 / 0.025, 15.0 / 0.025, 0.02).unwrap()
+    }
+
+    #[test]
+    fn ends_at_rest_at_the_distance() {
+        let p = paper();
+        let end = p.at(p.duration() + 1e-9);
+        assert!((end[0] - p.distance).abs() < 1e-12 && end[1..].iter().all(|v| *v == 0.0), "{end:?}");
+        let last = p.at(p.duration() - 1e-12);
+        assert!((last[0] - p.distance).abs() < 1e-9 && last[1].abs() < 1e-9 && last[2].abs() < 1e-6, "{last:?}");
+    }
+
+    #[test]
+    fn respects_the_limits() {
+        let p = paper();
+        let (mut max_v, mut max_a) = (0.0_f64, 0.0_f64);
+        let mut t = 0.0;
+        while t < p.duration() {
+            let s = p.at(t);
+            max_v = max_v.max(s[1].abs());
+            max_a = max_a.max(s[2].abs());
+            t += 1e-5;
+        }
+        assert!((max_v - 20.0).abs() < 1e-6, "{max_v}");
+        assert!((max_a - 600.0).abs() < 1e-3, "{max_a}");
+    }
+
+    #[test]
+    fn is_continuous_up_to_the_third_derivative_at_every_switch() {
+        let p = paper();
+        let eps = 1e-11;
+        for &(start, _, _) in &p.segments[1..] {
+            let (before, after) = (p.at(start - eps), p.at(start + eps));
+            for k in 0..4 {
+                // a jump would be finite; a continuous value moves by about 2 eps s^(k+1)
+                let allowed = 4.0 * eps * (before[k + 1].abs() + after[k + 1].abs()) + 1e-12 * before[k].abs();
+                assert!((before[k] - after[k]).abs() <= allowed, "t={start} k={k}: {before:?} {after:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn derivatives_are_consistent() {
+        let p = paper();
+        let h = 1e-6;
+        for t in [0.005, 0.013, 0.03, 0.2, p.duration() - 0.01] {
+            let (a, b) = (p.at(t - h), p.at(t + h));
+            let s = p.at(t);
+            for k in 0..3 {
+                let fd = (b[k] - a[k]) / (2.0 * h);
+                assert!((fd - s[k + 1]).abs() < 1e-4 * (1.0 + s[k + 1].abs()), "t={t} k={k}: {fd} vs {}", s[k + 1]);
+            }
+        }
+    }
+
+    #[test]
+    fn refuses_impossible_motions() {
+        assert!(matches!(SnapProfile::new(0.1, 20.0, 600.0, 0.02), Err(ProfileError::TooShort { .. })));
+        assert!(matches!(SnapProfile::new(1.0, -1.0, 600.0, 0.02), Err(ProfileError::NotPositive("speed", _))));
+        assert!(matches!(SnapProfile::new(1.0, 1.0, f64::NAN, 0.02), Err(ProfileError::NotPositive(..))));
+    }
+}

@@ -1,0 +1,189 @@
+//! One closed-loop case: a feedforward computed ahead over the whole reference,
+//! then the plant driven by the held feedforward torque plus the motor PID.
+
+use crate::hold::Hold;
+use crate::path::{CirclePath, OutputMap};
+use crate::pid::{Pid, PidGains};
+use crate::plant::{Accuracy, Plant};
+use flexdae_model::{Model, State};
+use flexdae_solver::{Options, Startup, initial_state_at_rest, solve_trajectory};
+use nalgebra::{SVector, Vector3};
+
+/// Reference samples `Z_d(t_k)`, `t_k = k h`, for `k = 0..=n`.
+pub fn sample_outputs<const M: usize>(path: &CirclePath, map: &OutputMap<M>, h: f64, samples: usize) -> Vec<SVector<f64, M>> {
+    (0..=samples).map(|k| map.outputs(&path.at(k as f64 * h)[0], false)).collect()
+}
+
+/// What a feedforward gives the motor controllers, one entry per sample.
+#[derive(Debug, Clone)]
+pub struct References<const M: usize> {
+    /// Feedforward torque at the samples.
+    pub u: Vec<SVector<f64, M>>,
+    /// Torque the hold applies over each interval `[t_n, t_n+1)`.
+    pub held: Vec<SVector<f64, M>>,
+    /// Motor position references.
+    pub q_m: Vec<SVector<f64, M>>,
+    /// Largest `|Gamma(q_a) - Z_d|` of the solution.
+    pub max_constraint_residual: f64,
+    /// Mean Newton iterations per step.
+    pub mean_iterations: f64,
+}
+
+impl<const M: usize> References<M> {
+    /// The same references for a plant whose `B` motors are these `M` (checked
+    /// by the caller: `B == M`).
+    pub fn recast<const B: usize>(&self) -> References<B> {
+        let all = |v: &[SVector<f64, M>]| v.iter().map(recast).collect();
+        References {
+            u: all(&self.u),
+            held: all(&self.held),
+            q_m: all(&self.q_m),
+            max_constraint_residual: self.max_constraint_residual,
+            mean_iterations: self.mean_iterations,
+        }
+    }
+}
+
+/// The DAE feedforward of `robot` for the sampled reference (the robot at rest
+/// at `z[0]` before `t = 0`, on the branch of `guess`), held by `hold`.
+pub fn dae_references<F: Model<N, M>, const N: usize, const M: usize>(
+    robot: F,
+    z: &[SVector<f64, M>],
+    h: f64,
+    order: usize,
+    startup: Startup,
+    hold: Hold,
+    guess: &SVector<f64, N>,
+) -> Result<(References<M>, Vec<State<N, M>>), String> {
+    let x0 = initial_state_at_rest(&robot, &z[0], guess).map_err(|e| format!("initial state: {e}"))?;
+    let check = F::from_parameters(robot.parameters()).map_err(|e| e.to_string())?;
+    let options = Options { startup, ..Options::default() };
+    let solution = solve_trajectory(robot, h, order, x0, 0.0, z, options)
+        .map_err(|e| e.to_string())?
+        .map_err(|e| e.error.to_string())?;
+    let max_constraint_residual = solution
+        .states
+        .iter()
+        .zip(z)
+        .map(|(x, zk)| (check.output(&x.q_a) - zk).amax())
+        .fold(0.0, f64::max);
+    let steps = solution.iterations.len().saturating_sub(1).max(1);
+    let references = References {
+        held: hold.staircase(&check, h, &solution.u, &solution.states),
+        u: solution.u.clone(),
+        q_m: solution.states.iter().map(|x| x.q_m).collect(),
+        max_constraint_residual,
+        mean_iterations: solution.iterations.iter().sum::<usize>() as f64 / steps as f64,
+    };
+    Ok((references, solution.states))
+}
+
+/// One recorded instant of a run.
+#[derive(Debug, Clone)]
+pub struct TraceRow {
+    /// Time.
+    pub t: f64,
+    /// Reference tool position.
+    pub reference: Vector3<f64>,
+    /// Simulated tool position.
+    pub tool: Vector3<f64>,
+    /// Path error (distance in the position outputs).
+    pub error: f64,
+    /// Held feedforward torque.
+    pub u_ffw: Vec<f64>,
+    /// Total torque (feedforward and PID).
+    pub u: Vec<f64>,
+    /// Motor position references.
+    pub q_m_ref: Vec<f64>,
+    /// Simulated motor positions.
+    pub q_m: Vec<f64>,
+}
+
+/// Result of a closed-loop run.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// Largest path error from the start to the standstill of the reference.
+    pub max_path_error_motion: f64,
+    /// Largest path error over the whole run, settling included.
+    pub max_path_error_whole_run: f64,
+    /// Samples (one row per sample instant; errors also checked between samples).
+    pub trace: Vec<TraceRow>,
+}
+
+/// How the closed loop is run.
+#[derive(Debug, Clone, Copy)]
+pub struct LoopSetup<'a, const M: usize> {
+    /// Sample time.
+    pub h: f64,
+    /// PID gains, or `None` for open loop.
+    pub pid: Option<&'a [PidGains; M]>,
+    /// End of the reference motion.
+    pub motion_end: f64,
+    /// Points per sample interval at which the path error is checked.
+    pub points: usize,
+    /// Plant integrator accuracy.
+    pub accuracy: Accuracy,
+}
+
+fn recast<const A: usize, const B: usize>(v: &SVector<f64, A>) -> SVector<f64, B> {
+    SVector::from_column_slice(v.as_slice())
+}
+
+/// Drive `plant` (at rest at the reference start) with the references.
+pub fn closed_loop<P: Model<N, M>, const N: usize, const M: usize, const MF: usize>(
+    plant: P,
+    guess: &SVector<f64, N>,
+    path: &CirclePath,
+    map: &OutputMap<M>,
+    refs: &References<MF>,
+    setup: &LoopSetup<'_, M>,
+) -> Result<Outcome, String> {
+    if MF != M {
+        return Err(format!("the feedforward has {MF} motors, the plant {M}"));
+    }
+    let z0 = map.outputs(&path.at(0.0)[0], false);
+    let x0 = initial_state_at_rest(&plant, &z0, guess).map_err(|e| format!("plant initial state: {e}"))?;
+    let mut sim = Plant::new(plant, x0, 0.0, setup.accuracy);
+    let u_ffw: Vec<SVector<f64, M>> = refs.held.iter().map(recast).collect();
+    let q_ref: Vec<SVector<f64, M>> = refs.q_m.iter().map(recast).collect();
+    let mut pid = setup.pid.map(|g| Pid::new(*g, setup.h));
+    let positions = map.position_indices();
+    let error_at = |t: f64, tool: &Vector3<f64>| -> (Vector3<f64>, f64) {
+        let reference = path.at(t)[0];
+        let e2: f64 = positions.iter().flatten().map(|&i| (tool[i] - reference[i]).powi(2)).sum();
+        (reference, e2.sqrt())
+    };
+    let (mut motion, mut whole) = (0.0_f64, 0.0_f64);
+    let mut trace = Vec::with_capacity(u_ffw.len());
+    for (n, reference_q_m) in q_ref.iter().enumerate().take(u_ffw.len() - 1) {
+        let t = n as f64 * setup.h;
+        let x = *sim.state();
+        let held = u_ffw[n];
+        let u = match pid.as_mut() {
+            Some(p) => held + p.update(reference_q_m, &x.q_m),
+            None => held,
+        };
+        let tool = sim.tool_position();
+        let (reference, error) = error_at(t, &tool);
+        trace.push(TraceRow {
+            t,
+            reference,
+            tool,
+            error,
+            u_ffw: held.as_slice().to_vec(),
+            u: u.as_slice().to_vec(),
+            q_m_ref: reference_q_m.as_slice().to_vec(),
+            q_m: x.q_m.as_slice().to_vec(),
+        });
+        let points = sim.advance(&u, setup.h, setup.points).map_err(|e| e.to_string())?;
+        for (tp, xp) in points {
+            let tool = sim.robot().tool_pose(&xp.q_a).0;
+            let (_, e) = error_at(tp, &tool);
+            whole = whole.max(e);
+            if tp <= setup.motion_end + 1e-12 {
+                motion = motion.max(e);
+            }
+        }
+    }
+    Ok(Outcome { max_path_error_motion: motion, max_path_error_whole_run: whole, trace })
+}

@@ -1,0 +1,266 @@
+//! The real-time feedforward: one BDF step per control sample.
+
+use crate::bdf::{self, MAX_ORDER};
+use crate::positions::{self, Affine, NewtonSettings, RowRoles, SolveFailure};
+use flexdae_model::{Model, State};
+use nalgebra::SVector;
+use std::fmt;
+
+/// How the first steps of an order-`k` BDF get their history.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Startup {
+    /// The robot was at rest in the initial state before `t_0`: the history is
+    /// that state, exactly, and order `k` applies from the first step.
+    AtRest,
+    /// Order 1 on the first step, 2 on the second, ... up to `k` (the usual
+    /// start-up when nothing is known of the past).
+    RampUp,
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Newton settings of each step.
+    pub newton: NewtonSettings,
+    /// How the history is started.
+    pub startup: Startup,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            newton: NewtonSettings { tolerance: 1e-13, max_iterations: 12, max_step: 0.5 },
+            startup: Startup::AtRest,
+        }
+    }
+}
+
+/// Why a step or the construction failed. The solver state is unchanged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepError {
+    /// Newton did not converge at time `t`.
+    NotConverged {
+        /// Time of the sample being solved.
+        t: f64,
+        /// Iterations spent.
+        iterations: usize,
+        /// Largest scaled residual at the last iterate.
+        residual: f64,
+    },
+    /// The Newton matrix is singular at time `t` (a singular configuration,
+    /// or a reference out of reach).
+    Singular {
+        /// Time of the sample being solved.
+        t: f64,
+    },
+    /// The model or the reference gave NaN or infinity at time `t`.
+    NotFinite {
+        /// Time of the sample being solved.
+        t: f64,
+        /// What was not finite.
+        what: &'static str,
+    },
+}
+
+impl StepError {
+    /// Time of the failing sample.
+    pub fn time(&self) -> f64 {
+        match *self {
+            Self::NotConverged { t, .. } | Self::Singular { t } | Self::NotFinite { t, .. } => t,
+        }
+    }
+
+    fn from_failure(t: f64, failure: SolveFailure) -> Self {
+        match failure {
+            SolveFailure::NotConverged { iterations, residual } => Self::NotConverged { t, iterations, residual },
+            SolveFailure::Singular { .. } => Self::Singular { t },
+            SolveFailure::NotFinite { .. } => Self::NotFinite { t, what: "model evaluation" },
+        }
+    }
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotConverged { t, iterations, residual } => write!(
+                f,
+                "t = {t:.6} s: Newton did not converge in {iterations} iterations (residual {residual:.3e})"
+            ),
+            Self::Singular { t } => write!(f, "t = {t:.6} s: singular Newton matrix (reference out of reach?)"),
+            Self::NotFinite { t, what } => write!(f, "t = {t:.6} s: {what} is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
+
+/// What one step gives the controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample<const N: usize, const M: usize> {
+    /// Time of the sample.
+    pub t: f64,
+    /// Feedforward motor torque `u_ffw = M_m v_m' - tau_m`.
+    pub u: SVector<f64, M>,
+    /// All states: `q_m`, `v_m` are the position and speed references of the
+    /// motor controller; `q_a`, `v_a` the arm states.
+    pub state: State<N, M>,
+    /// Arm accelerations.
+    pub a_a: SVector<f64, N>,
+    /// Newton iterations the step took.
+    pub iterations: usize,
+}
+
+/// The last `MAX_ORDER` solved states, newest first.
+#[derive(Debug, Clone, Copy)]
+struct History<const N: usize, const M: usize> {
+    states: [State<N, M>; MAX_ORDER],
+    /// How many entries are real (the rest repeat the oldest).
+    len: usize,
+}
+
+impl<const N: usize, const M: usize> History<N, M> {
+    fn push(&mut self, x: State<N, M>) {
+        self.states.copy_within(0..MAX_ORDER - 1, 1);
+        self.states[0] = x;
+        self.len = (self.len + 1).min(MAX_ORDER);
+    }
+}
+
+/// The DAE feedforward of Section VII, with a BDF of order 1 to 6.
+///
+/// Construct once, then call [`Feedforward::step`] once per sample with the
+/// next reference `Z_d(t_{n+1})`. Steps do not allocate or panic; a failed step
+/// returns an error and leaves the solver as it was.
+#[derive(Debug, Clone)]
+pub struct Feedforward<R, const N: usize, const M: usize> {
+    robot: R,
+    roles: RowRoles<N, M>,
+    h: f64,
+    order: usize,
+    options: Options,
+    history: History<N, M>,
+    t: f64,
+}
+
+/// Why a solver could not be constructed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetupError {
+    /// The sample time is not a positive finite number.
+    SampleTime(f64),
+    /// The BDF order is outside `1..=6`.
+    Order(usize),
+    /// The robot's DOF and motor names do not describe `N` DOFs and `M` motors.
+    Structure,
+    /// The initial state contains NaN or infinity.
+    InitialState,
+}
+
+impl fmt::Display for SetupError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::SampleTime(h) => write!(f, "sample time must be positive and finite (got {h})"),
+            Self::Order(k) => write!(f, "BDF order must be 1 to {MAX_ORDER} (got {k})"),
+            Self::Structure => write!(f, "the robot's DOF and motor names do not fit its dimensions"),
+            Self::InitialState => write!(f, "the initial state is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for SetupError {}
+
+fn finite<const N: usize, const M: usize>(x: &State<N, M>) -> bool {
+    x.q_a.iter().chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()).all(|v| v.is_finite())
+}
+
+impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
+    /// A solver at time `t0` in state `x0`, which must be consistent (see
+    /// [`crate::initial_state_at_rest`]). With [`Startup::AtRest`] the robot is
+    /// taken to have rested in `x0` before `t0`.
+    pub fn new(robot: R, h: f64, order: usize, x0: State<N, M>, t0: f64, options: Options) -> Result<Self, SetupError> {
+        if h.is_nan() || h <= 0.0 || h.is_infinite() {
+            return Err(SetupError::SampleTime(h));
+        }
+        if !(1..=MAX_ORDER).contains(&order) {
+            return Err(SetupError::Order(order));
+        }
+        if !finite(&x0) || !t0.is_finite() {
+            return Err(SetupError::InitialState);
+        }
+        let roles = RowRoles::of::<R>().ok_or(SetupError::Structure)?;
+        let len = match options.startup {
+            Startup::AtRest => MAX_ORDER,
+            Startup::RampUp => 1,
+        };
+        let history = History { states: [x0; MAX_ORDER], len };
+        Ok(Self { robot, roles, h, order, options, history, t: t0 })
+    }
+
+    /// The robot model.
+    pub fn robot(&self) -> &R {
+        &self.robot
+    }
+
+    /// Time of the last solved sample.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The last solved state.
+    pub fn state(&self) -> &State<N, M> {
+        &self.history.states[0]
+    }
+
+    /// Sample time.
+    pub fn sample_time(&self) -> f64 {
+        self.h
+    }
+
+    /// Solve the sample `t + h` for the reference `z_next = Z_d(t + h)`.
+    pub fn step(&mut self, z_next: &SVector<f64, M>) -> Result<Sample<N, M>, StepError> {
+        let t = self.t + self.h;
+        if !z_next.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NotFinite { t, what: "reference" });
+        }
+        let order = self.order.min(self.history.len);
+        let alpha = bdf::coefficients(order);
+        let past = &self.history.states;
+        let (mut hq_a, mut hv_a) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
+        let (mut hq_m, mut hv_m) = (SVector::<f64, M>::zeros(), SVector::<f64, M>::zeros());
+        for (j, x) in past.iter().enumerate().take(order) {
+            let a = alpha[j + 1];
+            hq_a += x.q_a * a;
+            hv_a += x.v_a * a;
+            hq_m += x.q_m * a;
+            hv_m += x.v_m * a;
+        }
+        let (h, a0) = (self.h, alpha[0]);
+        let affine = Affine {
+            c_v: a0 / h,
+            c_a: (a0 / h) * (a0 / h),
+            b_v: hq_a / h,
+            b_a: (hq_a * (a0 / h) + hv_a) / h,
+            b_vm: hq_m / h,
+        };
+
+        // predictor: the polynomial through the last positions
+        let degree = (self.history.len - 1).min(order);
+        let w = bdf::extrapolation(degree);
+        let (mut q_a, mut q_m) = (SVector::<f64, N>::zeros(), SVector::<f64, M>::zeros());
+        for (j, x) in past.iter().enumerate().take(degree + 1) {
+            q_a += x.q_a * w[j];
+            q_m += x.q_m * w[j];
+        }
+
+        let solved = positions::solve(&self.robot, &self.roles, &affine, z_next, q_a, q_m, &self.options.newton)
+            .map_err(|f| StepError::from_failure(t, f))?;
+        let x = solved.state;
+        let a_m = (x.v_m * a0 + hv_m) / h;
+        let u = self.robot.motor_torque(&x, &a_m);
+        if !u.iter().all(|v| v.is_finite()) || !finite(&x) {
+            return Err(StepError::NotFinite { t, what: "solution" });
+        }
+        self.history.push(x);
+        self.t = t;
+        Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations })
+    }
+}
