@@ -4,7 +4,7 @@ use crate::robot::{Resolved, resolve};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::natural_frequencies;
-use flexdae_sim::experiment::{CaseResult, Experiment, Models, run_all};
+use flexdae_sim::experiment::{CaseResult, Experiment, Models, convergence_study, run_all};
 use flexdae_sim::pid::PidGains;
 use flexdae_sim::report::{self, Series};
 use flexdae_solver::initial_state_at_rest;
@@ -95,8 +95,10 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
     })?;
     let table = report::table(&results, &experiment.paper);
     let _ = writeln!(summary, "\n{table}");
+    let study = convergence_study(experiment, &models.robot, experiment.sample_times[0], &[1, 2, 3, 4])?;
+    let _ = writeln!(summary, "{}", report::convergence_table(&study));
+    report::write(&demo.out.join("convergence.json"), &(serde_json::to_string_pretty(&study).map_err(|e| e.to_string())? + "\n"))?;
 
-    // outputs
     let out = demo.out;
     report::write(&out.join("results.json"), &report::results_json(&results))?;
     report::write(&out.join("table.txt"), &summary)?;
@@ -136,7 +138,7 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
         }
         report::plot(&out.join("fig9_cartesian_path.svg"), &format!("Cartesian path, nominal plant, h = {} ms", h0 * 1e3), (&format!("{} [mm]", axis(a)), &format!("{} [mm]", axis(b))), &series, false, true)?;
     }
-    let _ = writeln!(summary, "wrote {}/results.json, table.txt, signals/*.csv and fig6-fig9 (SVG) in {:.1} s", out.display(), clock.elapsed().as_secs_f64());
+    let _ = writeln!(summary, "wrote {}/results.json, convergence.json, table.txt, signals/*.csv and fig6-fig9 (SVG) in {:.1} s", out.display(), clock.elapsed().as_secs_f64());
     Ok(summary)
 }
 

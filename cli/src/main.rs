@@ -6,6 +6,7 @@
 
 mod demo;
 mod eval;
+mod ffw;
 mod robot;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,30 @@ enum Command {
         #[arg(long)]
         states: PathBuf,
     },
+    /// The DAE feedforward of a sampled reference: u and all states, as CSV.
+    Ffw {
+        /// Robot spec (YAML).
+        #[arg(long)]
+        spec: PathBuf,
+        /// Reference CSV with header t,z1,..,zM and rows t_k = k h.
+        #[arg(long)]
+        reference: PathBuf,
+        /// Sample time, s.
+        #[arg(long)]
+        h: f64,
+        /// BDF order, 1 to 6.
+        #[arg(long, default_value_t = 1)]
+        order: usize,
+        /// How the BDF history starts: the robot at rest before t_0, or order ramp-up.
+        #[arg(long, value_enum, default_value_t = StartupArg::AtRest)]
+        startup: StartupArg,
+        /// Arm configuration near the start (comma separated), picking the rest state's branch.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        initial_configuration: Option<Vec<f64>>,
+        /// Output CSV: t,u1..uM,qa1..qaN,qm1..qmM,va1..vaN,vm1..vmM.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run the paper's simulation example: table, results.json, CSV signals and plots.
     Demo {
         /// Experiment file (YAML).
@@ -41,11 +66,29 @@ enum Command {
     },
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum StartupArg {
+    AtRest,
+    RampUp,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
         Command::Demo { experiment, out } => demo::run_demo(&experiment, &out),
+        Command::Ffw { spec, reference, h, order, startup, initial_configuration, out } => ffw::run(&ffw::Request {
+            spec: &spec,
+            reference: &reference,
+            h,
+            order,
+            startup: match startup {
+                StartupArg::AtRest => flexdae_solver::Startup::AtRest,
+                StartupArg::RampUp => flexdae_solver::Startup::RampUp,
+            },
+            guess: initial_configuration,
+            out: &out,
+        }),
     };
     match result {
         Ok(output) => {

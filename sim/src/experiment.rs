@@ -308,3 +308,67 @@ where
     }
     Ok((path, results))
 }
+
+/// Open-loop path error of one feedforward setting at several sample times.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConvergenceRow {
+    /// BDF order.
+    pub order: usize,
+    /// Hold rule.
+    pub hold: String,
+    /// `at-rest` or `ramp-up`.
+    pub startup: String,
+    /// Sample times, s.
+    pub h: Vec<f64>,
+    /// Maximum path error during the motion at each sample time, mm.
+    pub max_path_error_mm: Vec<f64>,
+    /// `log2` of the error ratio of successive halvings.
+    pub observed_order: Vec<f64>,
+}
+
+/// The open-loop (no PID) path error of the DAE feedforward on the nominal
+/// plant for every order and hold, at `h`, `h/2`, `h/4`: the observed order.
+pub fn convergence_study<R: Model<N, M> + Clone, const N: usize, const M: usize>(
+    experiment: &Experiment,
+    robot: &R,
+    h: f64,
+    orders: &[usize],
+) -> Result<Vec<ConvergenceRow>, String> {
+    let guess = SVector::<f64, N>::from_column_slice(&experiment.initial_configuration);
+    let p = &experiment.path;
+    let path = CirclePath::through(robot.tool_pose(&guess).0, Vector3::from(p.toward_centre), Vector3::from(p.heading), p.radius, experiment.profile()?);
+    let map = OutputMap::<M>::new(R::INFO.outputs, &robot.output(&guess));
+    let motion_end = path.duration();
+    let steps = [h, h / 2.0, h / 4.0];
+    let mut settings: Vec<(usize, Hold, Startup)> = Vec::new();
+    for &order in orders {
+        for hold in [Hold::Sample, Hold::Average, Hold::Impulse, Hold::Corrected] {
+            settings.push((order, hold, Startup::AtRest));
+        }
+    }
+    if let Some(&top) = orders.last() {
+        settings.push((top, Hold::Corrected, Startup::RampUp));
+    }
+    let mut rows = Vec::new();
+    for (order, hold, startup) in settings {
+        let mut errors = Vec::new();
+        for &step in &steps {
+            let z = sample_outputs(&path, &map, step, (motion_end / step).ceil() as usize + 4);
+            let (refs, _) = dae_references(robot.clone(), &z, step, order, startup, hold, &guess)?;
+            let setup = LoopSetup { h: step, pid: None, motion_end, points: 2, accuracy: Accuracy::default() };
+            errors.push(closed_loop(robot.clone(), &guess, &path, &map, &refs, &setup)?.max_path_error_motion * 1e3);
+        }
+        rows.push(ConvergenceRow {
+            order,
+            hold: hold.name().into(),
+            startup: match startup {
+                Startup::AtRest => "at-rest".into(),
+                Startup::RampUp => "ramp-up".into(),
+            },
+            h: steps.to_vec(),
+            observed_order: errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect(),
+            max_path_error_mm: errors,
+        });
+    }
+    Ok(rows)
+}

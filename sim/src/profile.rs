@@ -12,25 +12,42 @@ pub trait Motion {
     fn switch_times(&self) -> Vec<f64>;
 }
 
-/// `s(t) = distance * p(t / T)` with the degree-9 polynomial `p` whose first four
-/// derivatives vanish at both ends: `s` to `s''''` are continuous everywhere.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// `s(t) = distance * p(t / T)` with the polynomial `p` of degree `2 n + 1`
+/// whose first `n = smoothness` derivatives vanish at both ends (`n >= 4`: `s` to
+/// `s''''` continuous everywhere; larger `n` for references that must be
+/// smoother still).
+#[derive(Debug, Clone, PartialEq)]
 pub struct PolynomialStep {
     /// Total distance.
     pub distance: f64,
     /// Duration `T`.
     pub time: f64,
+    /// Coefficients of `p`, lowest power first.
+    coefficients: Vec<f64>,
+}
+
+impl PolynomialStep {
+    /// A step over `distance` in `time` with `smoothness` vanishing end derivatives.
+    pub fn new(distance: f64, time: f64, smoothness: usize) -> Self {
+        // p(x) = x^(n+1) sum_k C(n+k, k) C(2n+1, n-k) (-x)^k
+        let n = smoothness;
+        let binomial = |a: usize, b: usize| (0..b).fold(1.0, |acc, i| acc * (a - i) as f64 / (i + 1) as f64);
+        let mut coefficients = vec![0.0; 2 * n + 2];
+        for k in 0..=n {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            coefficients[n + 1 + k] = sign * binomial(n + k, k) * binomial(2 * n + 1, n - k);
+        }
+        Self { distance, time, coefficients }
+    }
 }
 
 impl Motion for PolynomialStep {
     fn at(&self, t: f64) -> [f64; 5] {
         let tau = (t / self.time).clamp(0.0, 1.0);
-        // p = 126 t^5 - 420 t^6 + 540 t^7 - 315 t^8 + 70 t^9, and its derivatives
-        let c = [0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0];
         let mut out = [0.0; 5];
         for (k, slot) in out.iter_mut().enumerate() {
             let mut value = 0.0;
-            for (power, coefficient) in c.iter().enumerate().skip(k) {
+            for (power, coefficient) in self.coefficients.iter().enumerate().skip(k) {
                 let falling: f64 = (0..k).map(|i| (power - i) as f64).product();
                 value += coefficient * falling * tau.powi((power - k) as i32);
             }
@@ -172,7 +189,10 @@ mod tests {
 
     #[test]
     fn polynomial_step_is_rest_to_rest_and_consistent() {
-        let p = PolynomialStep { distance: 2.0, time: 0.5 };
+        let p = PolynomialStep::new(2.0, 0.5, 4);
+        // the classic degree-9 step
+        let classic = [126.0, -420.0, 540.0, -315.0, 70.0];
+        assert_eq!(p.coefficients[5..], classic);
         assert_eq!(p.at(0.0), [0.0; 5]);
         let end = p.at(0.5);
         assert!((end[0] - 2.0).abs() < 1e-12 && end[1..].iter().all(|v| v.abs() < 1e-9), "{end:?}");

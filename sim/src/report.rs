@@ -47,6 +47,27 @@ fn significant(v: f64) -> String {
     if v == 0.0 || (1e-3..1e4).contains(&v.abs()) { format!("{v:.4}") } else { format!("{v:.3e}") }
 }
 
+/// The convergence table.
+pub fn convergence_table(rows: &[crate::experiment::ConvergenceRow]) -> String {
+    let mut s = String::from("open loop (no PID), nominal plant: max path error [mm] and observed order\n");
+    if let Some(first) = rows.first() {
+        let _ = write!(s, "{:<5} {:<10} {:<8}", "order", "hold", "start");
+        for h in &first.h {
+            let _ = write!(s, " {:>12}", format!("h={}ms", h * 1e3));
+        }
+        let _ = writeln!(s, "  observed orders");
+    }
+    for r in rows {
+        let _ = write!(s, "{:<5} {:<10} {:<8}", r.order, r.hold, r.startup);
+        for e in &r.max_path_error_mm {
+            let _ = write!(s, " {:>12}", significant(*e));
+        }
+        let orders: Vec<String> = r.observed_order.iter().map(|o| format!("{o:.2}")).collect();
+        let _ = writeln!(s, "  {}", orders.join(", "));
+    }
+    s
+}
+
 /// `results.json`.
 pub fn results_json(results: &[CaseResult]) -> String {
     serde_json::to_string_pretty(&serde_json::json!({ "cases": results })).expect("results serialise") + "\n"
@@ -113,6 +134,19 @@ fn bounds(series: &[Series], log: bool) -> (f64, f64, f64, f64) {
     }
 }
 
+/// An axis label: powers of ten on log axes, else at most three decimals.
+fn tick(v: f64, log: bool) -> String {
+    if log {
+        return format!("{v:.0e}");
+    }
+    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
 const COLOURS: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(23, 190, 207)];
 
 fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, axes: (&str, &str), series: &[Series], log: bool, equal: bool) -> Result<(), String>
@@ -131,7 +165,14 @@ where
     macro_rules! finish {
         ($chart:expr) => {{
             let mut chart = $chart;
-            chart.configure_mesh().x_desc(axes.0).y_desc(axes.1).draw().map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc(axes.0)
+                .y_desc(axes.1)
+                .x_label_formatter(&|v| tick(*v, false))
+                .y_label_formatter(&|v| tick(*v, log))
+                .draw()
+                .map_err(err)?;
             for (i, s) in series.iter().enumerate() {
                 let colour = COLOURS[i % COLOURS.len()];
                 let points = s.points.iter().copied().filter(|(_, y)| !log || *y > 0.0);
@@ -141,7 +182,13 @@ where
                     .label(s.name.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
             }
-            chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(err)?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
         }};
     }
     if log {

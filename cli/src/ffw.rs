@@ -1,0 +1,159 @@
+//! `flexdae ffw`: the feedforward of a sampled reference, CSV in and out.
+
+use crate::robot::resolve;
+use flexdae_model::{Model, RobotInfo, State};
+use flexdae_robots::RobotVisitor;
+use flexdae_solver::{Options, Solution, Startup, initial_state_at_rest, solve_trajectory};
+use nalgebra::SVector;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The reference read from `Z.csv`: rows `t, z1..zM` with `t_k = k h`.
+struct Reference {
+    t: Vec<f64>,
+    z: Vec<Vec<f64>>,
+}
+
+fn read_reference(path: &Path, info: &RobotInfo, h: f64) -> Result<Reference, String> {
+    let source = path.display().to_string();
+    let m = info.outputs.len();
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| format!("{source}: {e}"))?;
+    let expected: Vec<String> = std::iter::once("t".to_owned()).chain((1..=m).map(|i| format!("z{i}"))).collect();
+    let header: Vec<String> = reader.headers().map_err(|e| format!("{source}: {e}"))?.iter().map(str::to_owned).collect();
+    if header != expected {
+        return Err(format!(
+            "{source}: header must be '{}' for the outputs {} of {}, got '{}'",
+            expected.join(","),
+            info.outputs.join(" "),
+            info.name,
+            header.join(",")
+        ));
+    }
+    let (mut t, mut z) = (Vec::new(), Vec::new());
+    for (k, record) in reader.records().enumerate() {
+        let line = k + 2;
+        let record = record.map_err(|e| format!("{source}: line {line}: {e}"))?;
+        let values: Vec<f64> = record
+            .iter()
+            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
+            .collect::<Option<_>>()
+            .ok_or_else(|| format!("{source}: line {line}: every value must be a finite number"))?;
+        let expected_t = k as f64 * h;
+        if (values[0] - expected_t).abs() > 1e-9 * h.max(expected_t) {
+            return Err(format!("{source}: line {line}: t = {} but sample {k} of h = {h} is at {expected_t}", values[0]));
+        }
+        t.push(values[0]);
+        z.push(values[1..].to_vec());
+    }
+    if z.len() < 2 {
+        return Err(format!("{source}: needs at least two samples"));
+    }
+    Ok(Reference { t, z })
+}
+
+fn solution_csv<const N: usize, const M: usize>(solution: &Solution<N, M>) -> String {
+    let mut s = String::from("t");
+    for (prefix, count) in [("u", M), ("qa", N), ("qm", M), ("va", N), ("vm", M)] {
+        for i in 1..=count {
+            let _ = write!(s, ",{prefix}{i}");
+        }
+    }
+    s.push('\n');
+    for (k, x) in solution.states.iter().enumerate() {
+        let _ = write!(s, "{}", solution.t[k]);
+        for v in solution.u[k].iter().chain(x.q_a.iter()).chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()) {
+            let _ = write!(s, ",{v}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// What `flexdae ffw` was asked.
+pub struct Request<'a> {
+    pub spec: &'a Path,
+    pub reference: &'a Path,
+    pub h: f64,
+    pub order: usize,
+    pub startup: Startup,
+    pub guess: Option<Vec<f64>>,
+    pub out: &'a Path,
+}
+
+struct Solve<'a> {
+    request: &'a Request<'a>,
+    reference: Reference,
+}
+
+/// The rest state at `z0`: from the given guess, or the first of a few fixed
+/// guesses that converges (the zero configuration is often singular).
+fn rest_state<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, z0: &SVector<f64, M>, guess: &Option<Vec<f64>>) -> Result<State<N, M>, String> {
+    if let Some(g) = guess {
+        if g.len() != N {
+            return Err(format!("--initial-configuration: {} values for {N} arm DOFs", g.len()));
+        }
+        return initial_state_at_rest(robot, z0, &SVector::from_column_slice(g)).map_err(|e| format!("initial state: {e}"));
+    }
+    let mut last = String::new();
+    for value in [0.0, 0.3, -0.3, 0.8, -0.8] {
+        let g = SVector::<f64, N>::from_fn(|i, _| if i % 2 == 0 { value } else { -value });
+        match initial_state_at_rest(robot, z0, &g) {
+            Ok(x) => return Ok(x),
+            Err(e) => last = e.to_string(),
+        }
+    }
+    Err(format!("initial state: {last}; give --initial-configuration near the start"))
+}
+
+impl RobotVisitor for Solve<'_> {
+    type Output = Result<String, String>;
+
+    fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
+        let request = self.request;
+        let z: Vec<SVector<f64, M>> = self.reference.z.iter().map(|v| SVector::from_column_slice(v)).collect();
+        let x0 = rest_state(&robot, &z[0], &request.guess)?;
+        let options = Options { startup: request.startup, ..Options::default() };
+        let t0 = self.reference.t[0];
+        let result = solve_trajectory(robot, request.h, request.order, x0, t0, &z, options).map_err(|e| e.to_string())?;
+        let write = |solution: &Solution<N, M>| {
+            std::fs::write(request.out, solution_csv(solution)).map_err(|e| format!("{}: {e}", request.out.display()))
+        };
+        match result {
+            Ok(solution) => {
+                write(&solution)?;
+                let iterations: usize = solution.iterations.iter().sum();
+                Ok(format!(
+                    "{} samples, {:.2} Newton iterations per step, written to {}",
+                    solution.t.len(),
+                    iterations as f64 / (solution.t.len() - 1) as f64,
+                    request.out.display()
+                ))
+            }
+            Err(failure) => {
+                write(&failure.partial)?;
+                Err(format!(
+                    "{}: {} (the {} samples before it are in {})",
+                    request.reference.display(),
+                    failure.error,
+                    failure.partial.t.len(),
+                    request.out.display()
+                ))
+            }
+        }
+    }
+}
+
+/// Run `flexdae ffw`.
+pub fn run(request: &Request<'_>) -> Result<String, String> {
+    let robot = resolve(request.spec)?;
+    if !(request.h.is_finite() && request.h > 0.0) {
+        return Err(format!("--h must be a positive number (got {})", request.h));
+    }
+    if !(1..=flexdae_solver::bdf::MAX_ORDER).contains(&request.order) {
+        return Err(format!("--order must be 1 to {} (got {})", flexdae_solver::bdf::MAX_ORDER, request.order));
+    }
+    let reference = read_reference(request.reference, robot.info, request.h)?;
+    flexdae_robots::visit(robot.info.name, &robot.parameters, Solve { request, reference })
+        .ok_or("robot not in the registry")?
+        .map_err(|e| e.to_string())?
+}

@@ -1,0 +1,211 @@
+//! The feedforward verified against independent references: the output
+//! constraint, convergence order under step refinement, the analytic
+//! (flatness) inverse of a flexible-joint robot, and failure handling.
+
+use flexdae_model::{Model, State};
+use flexdae_planar5dof::Planar5dof;
+use flexdae_planar5dof_fj::Planar5dofFj;
+use flexdae_sim::hold::Hold;
+use flexdae_sim::path::{CirclePath, OutputMap};
+use flexdae_sim::plant::Accuracy;
+use flexdae_sim::profile::{Motion, PolynomialStep, SnapProfile};
+use flexdae_sim::run::{LoopSetup, closed_loop, dae_references, sample_outputs};
+use flexdae_solver::{Feedforward, Options, Startup, StepError, initial_state_at_rest};
+use nalgebra::{SMatrix, SVector, Vector3};
+
+const TURN: f64 = 2.0 * std::f64::consts::PI;
+
+fn start_configuration() -> SVector<f64, 3> {
+    Vector3::new(0.0, 0.3, 0.0)
+}
+
+/// The paper's circle through the tool point of the start configuration.
+fn circle(angle: impl Motion + Send + Sync + 'static) -> CirclePath {
+    let start = Planar5dof::nominal().tool_pose(&start_configuration()).0;
+    CirclePath::through(start, Vector3::new(-1.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1.0), 0.025, angle)
+}
+
+fn paper_circle() -> CirclePath {
+    circle(SnapProfile::new(TURN, 20.0, 600.0, 1.0 / 30.0).unwrap())
+}
+
+fn output_map() -> OutputMap<2> {
+    let robot = Planar5dof::nominal();
+    OutputMap::new(Planar5dof::INFO.outputs, &robot.output(&start_configuration()))
+}
+
+/// Open-loop maximum path error of the order-`k` feedforward at sample time `h`.
+fn open_loop_error(path: &CirclePath, h: f64, order: usize, hold: Hold, startup: Startup) -> f64 {
+    let map = output_map();
+    let motion_end = path.duration();
+    let z = sample_outputs(path, &map, h, (motion_end / h).ceil() as usize + 4);
+    let guess = start_configuration();
+    let (refs, _) = dae_references(Planar5dof::nominal(), &z, h, order, startup, hold, &guess).unwrap();
+    let setup = LoopSetup { h, pid: None, motion_end, points: 2, accuracy: Accuracy::default() };
+    closed_loop(Planar5dof::nominal(), &guess, path, &map, &refs, &setup).unwrap().max_path_error_motion
+}
+
+#[test]
+fn the_solution_meets_the_output_constraint_at_every_step() {
+    let path = paper_circle();
+    let map = output_map();
+    for (h, order) in [(0.0005, 1), (0.0005, 4), (0.001, 6)] {
+        let z = sample_outputs(&path, &map, h, (path.duration() / h) as usize);
+        let (refs, states) = dae_references(Planar5dof::nominal(), &z, h, order, Startup::AtRest, Hold::Sample, &start_configuration()).unwrap();
+        assert_eq!(states.len(), z.len());
+        assert!(refs.max_constraint_residual < 1e-12, "h={h} k={order}: residual {:.3e}", refs.max_constraint_residual);
+        assert!(refs.mean_iterations <= 3.5, "h={h} k={order}: {} iterations per step", refs.mean_iterations);
+    }
+}
+
+/// On a reference whose first four derivatives are continuous, the open-loop
+/// path error falls at the BDF order (the corrected hold is fourth order).
+#[test]
+fn open_loop_error_converges_at_the_bdf_order() {
+    let path = circle(PolynomialStep::new(TURN, 0.4, 4));
+    let steps = [0.002, 0.001, 0.0005];
+    for order in 1..=4 {
+        let errors: Vec<f64> = steps.iter().map(|&h| open_loop_error(&path, h, order, Hold::Corrected, Startup::AtRest)).collect();
+        let observed = (errors[1] / errors[2]).log2();
+        println!("BDF {order}: errors {errors:?} m, observed order {observed:.2}");
+        assert!((observed - order as f64).abs() < 0.5, "BDF {order}: observed order {observed:.2} ({errors:?})");
+    }
+}
+
+#[test]
+fn the_rest_history_beats_an_order_ramp_up() {
+    let path = paper_circle();
+    let at_rest = open_loop_error(&path, 0.0005, 4, Hold::Corrected, Startup::AtRest);
+    let ramp_up = open_loop_error(&path, 0.0005, 4, Hold::Corrected, Startup::RampUp);
+    println!("BDF 4 open loop: at rest {:.3e} mm, ramp-up {:.3e} mm", at_rest * 1e3, ramp_up * 1e3);
+    assert!(ramp_up > 10.0 * at_rest, "at rest {at_rest:.3e}, ramp-up {ramp_up:.3e}");
+}
+
+/// The flexible-joint twin without dampers is differentially flat (Section IV):
+/// `q_a` follows from `Z` and its derivatives by inverse kinematics, then
+/// `q_m = q_a + T / k` and `u = J_m q_m'' + T` with `T = M_a a - c - g`. The
+/// DAE solution must agree to its discretisation accuracy.
+struct Flat {
+    robot: Planar5dofFj,
+    stiffness: SVector<f64, 2>,
+    motor_inertia: SVector<f64, 2>,
+}
+
+impl Flat {
+    fn new() -> Self {
+        let info = Planar5dofFj::INFO;
+        let mut p = info.nominal_parameters.to_vec();
+        for (i, name) in info.parameter_names.iter().enumerate() {
+            if name.ends_with(".damping") {
+                p[i] = 0.0;
+            }
+        }
+        let value = |n: &str| p[info.parameter_index(n).unwrap()];
+        let stiffness = SVector::from([value("rb1.joint.ry.stiffness"), value("rb2.joint.ry.stiffness")]);
+        let motor_inertia = SVector::from([value("rb1.joint.ry.motor.inertia"), value("rb2.joint.ry.motor.inertia")]);
+        Self { robot: Planar5dofFj::from_parameters(&p).unwrap(), stiffness, motor_inertia }
+    }
+
+    /// `q, q', .., q''''` from the outputs and their derivatives.
+    fn arm_motion(&self, z: &[SVector<f64, 2>; 5], guess: SVector<f64, 2>) -> [SVector<f64, 2>; 5] {
+        let r = &self.robot;
+        let mut q = guess;
+        for _ in 0..30 {
+            let step = r.output_jacobian(&q).try_inverse().unwrap() * (r.output(&q) - z[0]);
+            q -= step;
+            if step.amax() < 1e-15 {
+                break;
+            }
+        }
+        let j_inv: SMatrix<f64, 2, 2> = r.output_jacobian(&q).try_inverse().unwrap();
+        let zero = SVector::zeros();
+        let v = j_inv * z[1];
+        let a = j_inv * (z[2] - r.output_derivatives(&q, &v, &zero, &zero, &zero)[1]);
+        let jerk = j_inv * (z[3] - r.output_derivatives(&q, &v, &a, &zero, &zero)[2]);
+        let snap = j_inv * (z[4] - r.output_derivatives(&q, &v, &a, &jerk, &zero)[3]);
+        [q, v, a, jerk, snap]
+    }
+
+    fn torque_term(&self, m: &[SVector<f64, 2>; 5]) -> SVector<f64, 2> {
+        let r = &self.robot;
+        r.mass_matrix(&m[0]) * m[2] - r.coriolis(&m[0], &m[1]) - r.gravity(&m[0])
+    }
+
+    /// `u(t)`, with `T''` by central differences in time of the exact `T(t)`.
+    fn torque(&self, path: &CirclePath, map: &OutputMap<2>, t: f64, guess: SVector<f64, 2>) -> SVector<f64, 2> {
+        let outputs = |t: f64| {
+            let p = path.at(t);
+            std::array::from_fn(|k| map.outputs(&p[k], k > 0))
+        };
+        let motion = |t: f64| self.arm_motion(&outputs(t), guess);
+        let delta = 2e-4;
+        let m = motion(t);
+        let torque = self.torque_term(&m);
+        let second = (self.torque_term(&motion(t + delta)) - torque * 2.0 + self.torque_term(&motion(t - delta))) / (delta * delta);
+        let q_m_acc = m[2] + second.component_div(&self.stiffness);
+        self.motor_inertia.component_mul(&q_m_acc) + torque
+    }
+}
+
+#[test]
+fn undamped_flexible_joint_feedforward_matches_the_flat_inverse() {
+    let flat = Flat::new();
+    // u holds the fourth derivative of q_a, whose own derivatives jump where the
+    // reference starts and stops: compare where the BDF history is smooth, from
+    // 40 ms after the start to 40 ms before the end
+    let path = circle(PolynomialStep::new(TURN, 0.4, 4));
+    let map = output_map();
+    let guess = SVector::<f64, 2>::new(0.0, 0.3);
+    let mut errors = Vec::new();
+    for h in [0.004, 0.002, 0.001] {
+        let z = sample_outputs(&path, &map, h, (0.4 / h) as usize);
+        let (refs, states) = dae_references(flat.robot.clone(), &z, h, 4, Startup::AtRest, Hold::Sample, &guess).unwrap();
+        let (mut worst, mut scale) = (0.0_f64, 0.0_f64);
+        for (k, u) in refs.u.iter().enumerate() {
+            let t = k as f64 * h;
+            if !(0.04..=0.36).contains(&t) {
+                continue;
+            }
+            let exact = flat.torque(&path, &map, t, states[k].q_a);
+            worst = worst.max((u - exact).amax());
+            scale = scale.max(exact.amax());
+        }
+        println!("h = {h}: max |u - u_flat| = {worst:.3e} N m of {scale:.3e} N m");
+        errors.push(worst / scale);
+    }
+    // Without dampers u holds the fourth difference of the positions: rounding
+    // in q_a (1e-15) grows like 1/h^4 and meets the truncation error near 1 ms.
+    assert!(errors[0] / errors[1] > 8.0, "BDF 4 must gain more than 8x from 4 to 2 ms: {errors:?}");
+    assert!(errors[2] < 1e-3, "relative error at 1 ms: {errors:?}");
+}
+
+#[test]
+fn an_unreachable_reference_fails_with_its_time_and_keeps_the_state() {
+    let robot = Planar5dof::nominal();
+    let guess = start_configuration();
+    let z0 = robot.output(&guess);
+    let x0: State<3, 2> = initial_state_at_rest(&robot, &z0, &guess).unwrap();
+    let h = 0.0005;
+    let mut ffw = Feedforward::new(robot, h, 2, x0, 0.0, Options::default()).unwrap();
+    let near = z0 + SVector::from([1e-4, 0.0]);
+    ffw.step(&near).unwrap();
+    let (time, state) = (ffw.time(), *ffw.state());
+    // the arm reaches 2.2 m: 5 m is out of reach
+    let error = ffw.step(&SVector::from([5.0, 0.0])).unwrap_err();
+    assert!((error.time() - 2.0 * h).abs() < 1e-15, "{error}");
+    assert!(matches!(error, StepError::NotConverged { .. } | StepError::Singular { .. }), "{error:?}");
+    assert!(error.to_string().contains("t = 0.001000 s"), "{error}");
+    assert_eq!((ffw.time(), *ffw.state()), (time, state), "a failed step must not change the solver");
+    // and the solver carries on from where it was
+    let sample = ffw.step(&(near + SVector::from([1e-4, 0.0]))).unwrap();
+    assert!((sample.t - 2.0 * h).abs() < 1e-15);
+    let nan = ffw.step(&SVector::from([f64::NAN, 0.0])).unwrap_err();
+    assert!(matches!(nan, StepError::NotFinite { what: "reference", .. }), "{nan:?}");
+}
+
+#[test]
+fn a_reference_out_of_reach_has_no_rest_state() {
+    let robot = Planar5dof::nominal();
+    let error = initial_state_at_rest(&robot, &SVector::from([5.0, 0.0]), &start_configuration()).unwrap_err();
+    assert!(error.to_string().contains("within reach"), "{error}");
+}

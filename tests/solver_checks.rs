@@ -1,0 +1,90 @@
+//! The feedforward on every generated robot: consistent rest states under
+//! gravity, and steps that keep the output constraint.
+
+use flexdae_model::{Model, State};
+use flexdae_robots::{ROBOTS, RobotVisitor};
+use flexdae_solver::{Feedforward, Options, StepError, initial_state_at_rest};
+use flexdae_tests::{random_vector, rng};
+use nalgebra::SVector;
+
+struct RestAndSteps {
+    seed: u64,
+}
+
+/// What a robot did: the static residual relative to gravity, and the worst
+/// constraint residual over the steps or the step error.
+struct Outcome {
+    static_error: f64,
+    steps: Result<f64, StepError>,
+}
+
+impl RobotVisitor for RestAndSteps {
+    type Output = Result<Outcome, String>;
+
+    fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
+        let mut rng = rng(self.seed);
+        // actuated joints somewhere in the workspace, elastic DOFs undeflected
+        let mut guess: SVector<f64, N> = random_vector(&mut rng, 0.5) + SVector::repeat(0.3);
+        for (k, dof) in R::INFO.dofs.iter().enumerate() {
+            if !R::INFO.motors.contains(dof) {
+                guess[k] = 0.0;
+            }
+        }
+        let z0 = robot.output(&guess);
+        let x0: State<N, M> = initial_state_at_rest(&robot, &z0, &guess).map_err(|e| e.to_string())?;
+        // at rest: M_a 0 - c - g - tau_a = 0 and Gamma(q_a) = z0
+        let residual = robot.arm_residual(&x0, &SVector::zeros());
+        let gravity = robot.gravity(&x0.q_a).amax().max(1.0);
+        let static_error = residual.amax() / gravity;
+        if (robot.output(&x0.q_a) - z0).amax() > 1e-12 {
+            return Err("rest state off the reference".into());
+        }
+        if x0.v_a.amax() != 0.0 || x0.v_m.amax() != 0.0 {
+            return Err("rest state moves".into());
+        }
+        // a smooth move of 5 mm along every output, BDF 3, h = 1 ms
+        let h = 0.001;
+        let direction: SVector<f64, M> = random_vector::<M>(&mut rng, 1.0).normalize() * 0.005;
+        let mut ffw = Feedforward::new(robot.clone(), h, 3, x0, 0.0, Options::default()).map_err(|e| e.to_string())?;
+        let mut worst: f64 = 0.0;
+        let steps = (1..=200).try_for_each(|k| {
+            let s = (k as f64 / 200.0).min(1.0);
+            let z = z0 + direction * (s * s * s * (10.0 - 15.0 * s + 6.0 * s * s));
+            let sample = ffw.step(&z)?;
+            worst = worst.max((robot.output(&sample.state.q_a) - z).amax());
+            Ok(())
+        });
+        Ok(Outcome { static_error, steps: steps.map(|()| worst) })
+    }
+}
+
+/// Robots whose zero dynamics are unstable, so that no causal feedforward
+/// exists (paper, Sections III-B and X). In spatial3r the elastic bending of
+/// the upper arm about z nearly parallels the base's actuated z axis; with the
+/// tool held on its path the two turn against each other, growing about
+/// e^(450 t) (observed), until Newton gives up.
+const NON_MINIMUM_PHASE: &[&str] = &["spatial3r"];
+
+#[test]
+fn every_robot_rests_consistently_and_tracks_a_small_move() {
+    for info in ROBOTS {
+        let params = info.nominal_parameters.to_vec();
+        let outcome = flexdae_robots::visit(info.name, &params, RestAndSteps { seed: 3 })
+            .unwrap()
+            .unwrap()
+            .unwrap_or_else(|e| panic!("{}: {e}", info.name));
+        println!("{}: static residual {:.2e} (of gravity), steps: {:?}", info.name, outcome.static_error, outcome.steps);
+        assert!(outcome.static_error < 1e-9, "{}: static residual {:.3e}", info.name, outcome.static_error);
+        match outcome.steps {
+            Ok(constraint) => {
+                assert!(!NON_MINIMUM_PHASE.contains(&info.name), "{}: expected the zero dynamics to diverge", info.name);
+                assert!(constraint < 1e-12, "{}: constraint residual {constraint:.3e}", info.name);
+            }
+            Err(error) => {
+                assert!(NON_MINIMUM_PHASE.contains(&info.name), "{}: {error}", info.name);
+                // reported with the time of the failing sample, past the first steps
+                assert!(error.time() > 0.005, "{}: {error}", info.name);
+            }
+        }
+    }
+}
