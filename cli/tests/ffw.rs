@@ -1,0 +1,90 @@
+//! `flexdae ffw` end to end: CSV in, CSV out, errors with the failing time.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexdae-ffw-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A 10 mm move in x over 0.2 s with a C4 polynomial, then rest; `far` moves out of reach at the end.
+fn reference(h: f64, samples: usize, far: bool) -> String {
+    let (x0, z0) = (1.0 + 1.2 * 0.3_f64.cos(), -1.2 * 0.3_f64.sin());
+    let mut s = String::from("t,z1,z2\n");
+    for k in 0..=samples {
+        let t = k as f64 * h;
+        let u = (t / 0.2).min(1.0);
+        let p = u.powi(5) * (126.0 - 420.0 * u + 540.0 * u * u - 315.0 * u.powi(3) + 70.0 * u.powi(4));
+        let x = if far && k == samples { 5.0 } else { x0 - 0.01 * p };
+        s += &format!("{t},{x},{z0}\n");
+    }
+    s
+}
+
+fn ffw(dir: &Path, reference: &str, h: &str, extra: &[&str]) -> (Output, PathBuf) {
+    let input = dir.join("z.csv");
+    let out = dir.join("out.csv");
+    std::fs::write(&input, reference).unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_flexdae"))
+        .args(["ffw", "--spec"])
+        .arg(repo().join("robot-specs/planar5dof.yaml"))
+        .arg("--reference")
+        .arg(&input)
+        .args(["--h", h, "--out"])
+        .arg(&out)
+        .args(["--initial-configuration", "0,0.3,0"])
+        .args(extra)
+        .output()
+        .unwrap();
+    (output, out)
+}
+
+#[test]
+fn writes_one_row_per_sample_with_the_documented_header() {
+    let dir = scratch("ok");
+    let (output, out) = ffw(&dir, &reference(0.001, 300, false), "0.001", &["--order", "3"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = std::fs::read_to_string(out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), "t,u1,u2,qa1,qa2,qa3,qm1,qm2,va1,va2,va3,vm1,vm2");
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 301);
+    // row 0: the rest state on the branch asked for, with the static torque (zero without gravity)
+    assert_eq!(rows[0][0], 0.0);
+    assert!((rows[0][4] - 0.3).abs() < 1e-12 && rows[0][1].abs() < 1e-9 && rows[0][2].abs() < 1e-9, "{:?}", rows[0]);
+    // one row per sample, on the grid, all finite (the elastic DOF still swings
+    // after the tool has stopped: the zero dynamics decay with their own damping)
+    for (k, row) in rows.iter().enumerate() {
+        assert!((row[0] - k as f64 * 0.001).abs() < 1e-12 && row.iter().all(|v| v.is_finite()), "row {k}: {row:?}");
+    }
+}
+
+#[test]
+fn a_failing_sample_is_named_and_the_samples_before_it_kept() {
+    let dir = scratch("far");
+    let (output, out) = ffw(&dir, &reference(0.001, 50, true), "0.001", &[]);
+    assert_eq!(output.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("t = 0.050000 s"), "{err}");
+    let rows = std::fs::read_to_string(out).unwrap().lines().count();
+    assert_eq!(rows, 1 + 50, "header and the 50 samples before the failing one");
+}
+
+#[test]
+fn a_reference_off_the_sample_grid_is_refused() {
+    let dir = scratch("grid");
+    let (output, _) = ffw(&dir, &reference(0.001, 10, false), "0.0005", &[]);
+    assert_eq!(output.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("line 3: t = 0.001 but sample 1 of h = 0.0005 is at 0.0005"), "{err}");
+    let (bad_header, _) = ffw(&dir, "t,x,z\n0,1,2\n", "0.001", &[]);
+    assert!(String::from_utf8_lossy(&bad_header.stderr).contains("header must be 't,z1,z2'"));
+    let (bad_order, _) = ffw(&dir, &reference(0.001, 10, false), "0.001", &["--order", "9"]);
+    assert!(String::from_utf8_lossy(&bad_order.stderr).contains("--order must be 1 to 6"));
+}
