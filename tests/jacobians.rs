@@ -80,7 +80,33 @@ fn sample_checks<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed
         check("dr/dv_m", &dynamic(&jac.dv_m), &residual_fd(robot, &x, &a_a, Arg::VM)),
         check("dr/da_a = M_a", &dynamic(&robot.mass_matrix(&x.q_a)), &residual_fd(robot, &x, &a_a, Arg::AA)),
     ];
+    // the fused Newton system: positions move, speeds and accelerations follow
+    // with slopes c_v and c_a
+    let (c_v, c_a) = (2083.3, 4.34e6);
+    let z: SVector<f64, M> = random_vector(&mut rng, 1.0);
+    let system = robot.newton_system(&x, &a_a, c_v, c_a, &z);
+    let along_positions = finite_difference(
+        |d| {
+            let dq: SVector<f64, N> = svec(d);
+            let y = State { q_a: x.q_a + dq, v_a: x.v_a + dq * c_v, ..x };
+            dvec(&robot.arm_residual(&y, &(a_a + dq * c_a)))
+        },
+        &DVector::zeros(N),
+    );
+    results.push(check("newton_matrix", &dynamic(&system.newton_matrix), &along_positions));
+    let along_motors = finite_difference(
+        |d| {
+            let dq: SVector<f64, M> = svec(d);
+            let y = State { q_m: x.q_m + dq, v_m: x.v_m + dq * c_v, ..x };
+            dvec(&robot.arm_residual(&y, &a_a))
+        },
+        &DVector::zeros(M),
+    );
+    let motor_rows: Vec<usize> = R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m).unwrap()).collect();
+    let slopes_fd = DMatrix::from_fn(M, 1, |j, _| along_motors[(motor_rows[j], j)]);
+    results.push(check("motor_slopes", &DMatrix::from_column_slice(M, 1, system.motor_slopes.as_slice()), &slopes_fd));
     let output_fd = finite_difference(|q| dvec(&robot.output(&svec(q))), &dvec(&x.q_a));
+    results.push(check("newton dz/dq_a", &dynamic(&system.dz_dq_a), &output_fd));
     results.push(check("dZ/dq_a", &dynamic(&robot.output_jacobian(&x.q_a)), &output_fd));
 
     // Output derivatives: along q(t) = q0 + v t + a t^2/2 + j t^3/6 + s t^4/24,
@@ -121,6 +147,14 @@ fn consistency<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed: 
         }
     };
     let residual = robot.arm_residual(&x, &a_a);
+    let z: SVector<f64, M> = random_vector(&mut rng, 1.0);
+    let (fused_r, fused_e) = robot.newton_residual(&x, &a_a, &z);
+    let system = robot.newton_system(&x, &a_a, 1.0, 1.0, &z);
+    expect("newton_residual r", (fused_r - residual).amax(), residual.amax());
+    expect("newton_system r", (system.r - residual).amax(), residual.amax());
+    let output_error = robot.output(&x.q_a) - z;
+    expect("newton_residual output error", (fused_e - output_error).amax(), 1.0);
+    expect("newton_system output error", (system.output_error - output_error).amax(), 1.0);
     let composed = m_a * a_a - c - g - tau_a;
     expect("r = M_a a - c - g - tau_a", (residual - composed).amax(), composed.amax());
     expect("dynamics_terms.m_a", (terms.m_a - m_a).amax(), m_a.amax());

@@ -4,6 +4,7 @@
 //! model whose structure matches the spec, with the spec's parameter values, at
 //! the given states and prints the results as JSON.
 
+mod bench;
 mod demo;
 mod eval;
 mod ffw;
@@ -55,6 +56,24 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Time the feedforward step over a circle like the paper's (JSON to stdout).
+    Bench {
+        /// Robot spec (YAML).
+        #[arg(long)]
+        spec: PathBuf,
+        /// Sample time, s.
+        #[arg(long, default_value_t = 0.0005)]
+        h: f64,
+        /// BDF order, 1 to 6.
+        #[arg(long, default_value_t = 1)]
+        order: usize,
+        /// Steps per trajectory.
+        #[arg(long, default_value_t = 1000)]
+        steps: usize,
+        /// Timed trajectories (after one warm-up).
+        #[arg(long, default_value_t = 50)]
+        repeats: usize,
+    },
     /// Run the paper's simulation example: table, results.json, CSV signals and plots.
     Demo {
         /// Experiment file (YAML).
@@ -77,6 +96,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
         Command::Demo { experiment, out } => demo::run_demo(&experiment, &out),
+        Command::Bench { spec, h, order, steps, repeats } => {
+            bench::run(&bench::Request { spec: &spec, h, order, steps, repeats })
+        }
         Command::Ffw { spec, reference, h, order, startup, initial_configuration, out } => ffw::run(&ffw::Request {
             spec: &spec,
             reference: &reference,

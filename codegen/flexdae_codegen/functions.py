@@ -30,6 +30,12 @@ def _time_derivative(expr: ca.SX, chain: list[tuple[ca.SX, ca.SX]]) -> ca.SX:
     return total
 
 
+def motor_rows(d: Derivation) -> list[int]:
+    """The arm-DOF index (row of the arm residual) of each motor, in motor order."""
+    dofs = d.spec.dofs
+    return [i for i, dof in enumerate(dofs) if dof.kind == "actuated"]
+
+
 def build(d: Derivation) -> list[ModelFunction]:
     """All functions emitted for one robot, in their emission order."""
     p = d.p.vector
@@ -51,7 +57,32 @@ def build(d: Derivation) -> list[ModelFunction]:
         z_derivatives.append(_time_derivative(z_derivatives[-1], chain))
 
     rhs_a = d.coriolis + d.gravity + d.tau_a
+
+    # The Newton system of a feedforward step: velocities and accelerations are
+    # affine in the positions with slopes c_v and c_a, so the iteration matrix is
+    # dr/dq_a + c_v dr/dv_a + c_a M_a; each actuated row's slope in its motor
+    # position is dr/dq_m + c_v dr/dv_m.
+    c_v, c_a, z = ca.SX.sym("c_v"), ca.SX.sym("c_a"), ca.SX.sym("z", d.output.numel())
+    newton_matrix = (
+        ca.jacobian(residual, d.q_a) + c_v * ca.jacobian(residual, d.v_a) + c_a * d.mass_matrix
+    )
+    motor_slopes = ca.vertcat(*(
+        ca.jacobian(residual[k], d.q_m[j]) + c_v * ca.jacobian(residual[k], d.v_m[j])
+        for j, k in enumerate(motor_rows(d))
+    )) if d.q_m.numel() else ca.SX.zeros(0, 1)
+    output_error = d.output - z
+    newton_inputs = state + [d.a_a, c_v, c_a, z]
+    newton_names = state_names + ["a_a", "c_v", "c_a", "z"]
     return [
+        fn("newton_residual", newton_inputs, newton_names, [residual, output_error],
+           ["r", "output_error"],
+           "Residuals of a feedforward step: the arm residual and `Gamma(q_a) - z`."),
+        fn("newton_system", newton_inputs, newton_names,
+           [residual, output_error, newton_matrix, ca.jacobian(d.output, d.q_a), motor_slopes],
+           ["r", "output_error", "newton_matrix", "dz_dq_a", "motor_slopes"],
+           "Residuals and derivatives of a feedforward step: `dr/dq_a + c_v dr/dv_a + c_a M_a`, "
+           "`dGamma/dq_a`, and each actuated row's slope `dr_k/dq_m,j + c_v dr_k/dv_m,j` in "
+           "its motor position."),
         fn("mass_matrix", [d.q_a], ["q_a"], [d.mass_matrix], ["m_a"],
            "Arm inertia matrix `M_a(q_a)`."),
         fn("coriolis", [d.q_a, d.v_a], ["q_a", "v_a"], [d.coriolis], ["c"],

@@ -98,6 +98,7 @@ def robot_ir(spec: RobotSpec, functions: list[ModelFunction], spec_display: str)
             "dofs": [d.name for d in spec.dofs],
             "motors": [d.name for d in spec.motors],
             "outputs": list(spec.outputs),
+            "linear_gearboxes": all(d.spring.law == "linear" for d in spec.motors),
             "parameter_names": [n for n, _ in params],
             "parameter_values": [v for _, v in params],
         },

@@ -36,6 +36,9 @@ pub struct RobotInfo {
     pub motors: &'static [&'static str],
     /// Output names (`x y z rx ry rz`), the order of `Z`.
     pub outputs: &'static [&'static str],
+    /// Whether every gearbox spring is linear, so that each actuated row of the
+    /// arm residual is affine in its motor position and speed.
+    pub linear_gearboxes: bool,
     /// Names of the runtime parameters, the order of the parameter vector.
     pub parameter_names: &'static [&'static str],
     /// Parameter values of the spec the crate was generated from.
@@ -150,6 +153,22 @@ pub struct DynamicsTerms<const N: usize, const M: usize> {
     pub m_m: SVector<f64, M>,
 }
 
+/// The residuals and derivatives of one feedforward Newton iteration, where the
+/// velocities and accelerations depend on the positions with slopes `c_v`, `c_a`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonSystem<const N: usize, const M: usize> {
+    /// Arm residual `r = M_a a_a - c - g - tau_a`.
+    pub r: SVector<f64, N>,
+    /// `Gamma(q_a) - z`.
+    pub output_error: SVector<f64, M>,
+    /// `dr/dq_a + c_v dr/dv_a + c_a M_a`.
+    pub newton_matrix: SMatrix<f64, N, N>,
+    /// `dGamma/dq_a`.
+    pub dz_dq_a: SMatrix<f64, M, N>,
+    /// For motor `j` driving DOF `k`: `dr_k/dq_m,j + c_v dr_k/dv_m,j`.
+    pub motor_slopes: SVector<f64, M>,
+}
+
 /// A generated robot model: `N` arm DOFs, `M` motors and outputs.
 ///
 /// Every method is allocation-free straight-line arithmetic.
@@ -178,6 +197,23 @@ pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
         x: &State<N, M>,
         a_a: &SVector<f64, N>,
     ) -> ResidualJacobians<N, M>;
+    /// The arm residual and `Gamma(q_a) - z` in one evaluation (`c_v`, `c_a` as
+    /// in [`Model::newton_system`]; they do not change the values).
+    fn newton_residual(
+        &self,
+        x: &State<N, M>,
+        a_a: &SVector<f64, N>,
+        z: &SVector<f64, M>,
+    ) -> (SVector<f64, N>, SVector<f64, M>);
+    /// Everything a feedforward Newton iteration needs, in one evaluation.
+    fn newton_system(
+        &self,
+        x: &State<N, M>,
+        a_a: &SVector<f64, N>,
+        c_v: f64,
+        c_a: f64,
+        z: &SVector<f64, M>,
+    ) -> NewtonSystem<N, M>;
     /// Motor torque `u = M_m a_m - tau_m` for motor accelerations `a_m`.
     fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M>;
     /// `M_a`, `c + g + tau_a`, `tau_m` and `M_m` in one evaluation.

@@ -53,7 +53,8 @@ fn the_solution_meets_the_output_constraint_at_every_step() {
         let z = sample_outputs(&path, &map, h, (path.duration() / h) as usize);
         let (refs, states) = dae_references(Planar5dof::nominal(), &z, h, order, Startup::AtRest, Hold::Sample, &start_configuration()).unwrap();
         assert_eq!(states.len(), z.len());
-        assert!(refs.max_constraint_residual < 1e-12, "h={h} k={order}: residual {:.3e}", refs.max_constraint_residual);
+        // the Newton tolerance is 1e-12 rad on positions of order 1, times the arm's 2.2 m reach
+        assert!(refs.max_constraint_residual < 1e-11, "h={h} k={order}: residual {:.3e}", refs.max_constraint_residual);
         assert!(refs.mean_iterations <= 3.5, "h={h} k={order}: {} iterations per step", refs.mean_iterations);
     }
 }

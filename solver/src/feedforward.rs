@@ -1,7 +1,7 @@
 //! The real-time feedforward: one BDF step per control sample.
 
 use crate::bdf::{self, MAX_ORDER};
-use crate::positions::{self, Affine, NewtonSettings, RowRoles, SolveFailure};
+use crate::positions::{self, Affine, NewtonCache, NewtonSettings, RowRoles, SolveFailure};
 use flexdae_model::{Model, State};
 use nalgebra::SVector;
 use std::fmt;
@@ -29,7 +29,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Self {
-            newton: NewtonSettings { tolerance: 1e-13, max_iterations: 12, max_step: 0.5 },
+            newton: NewtonSettings { tolerance: 1e-12, max_iterations: 12, max_step: 0.5, refresh_contraction: 0.1 },
             startup: Startup::AtRest,
         }
     }
@@ -139,6 +139,7 @@ pub struct Feedforward<R, const N: usize, const M: usize> {
     order: usize,
     options: Options,
     history: History<N, M>,
+    cache: NewtonCache<N, M>,
     t: f64,
 }
 
@@ -192,7 +193,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             Startup::RampUp => 1,
         };
         let history = History { states: [x0; MAX_ORDER], len };
-        Ok(Self { robot, roles, h, order, options, history, t: t0 })
+        Ok(Self { robot, roles, h, order, options, history, cache: NewtonCache::empty(), t: t0 })
     }
 
     /// The robot model.
@@ -242,8 +243,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             b_vm: hq_m / h,
         };
 
-        // predictor: the polynomial through the last positions
-        let degree = (self.history.len - 1).min(order);
+        // predictor: the polynomial through the last positions (degree 4 at most:
+        // higher degrees amplify the history's own errors)
+        let degree = (self.history.len - 1).min(4);
         let w = bdf::extrapolation(degree);
         let (mut q_a, mut q_m) = (SVector::<f64, N>::zeros(), SVector::<f64, M>::zeros());
         for (j, x) in past.iter().enumerate().take(degree + 1) {
@@ -251,7 +253,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             q_m += x.q_m * w[j];
         }
 
-        let solved = positions::solve(&self.robot, &self.roles, &affine, z_next, q_a, q_m, &self.options.newton)
+        // the kept matrix is part of the solver state: a failed step leaves it as it was
+        let mut cache = self.cache;
+        let solved = positions::solve(&self.robot, &self.roles, &affine, z_next, q_a, q_m, &self.options.newton, &mut cache)
             .map_err(|f| StepError::from_failure(t, f))?;
         let x = solved.state;
         let a_m = (x.v_m * a0 + hv_m) / h;
@@ -260,6 +264,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             return Err(StepError::NotFinite { t, what: "solution" });
         }
         self.history.push(x);
+        self.cache = cache;
         self.t = t;
         Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations })
     }

@@ -1,51 +1,75 @@
 //! Dense LU with partial pivoting for fixed sizes.
 //!
 //! nalgebra's `lu()` needs `DimMin` bounds that a generic `const N` cannot meet,
-//! so the solver carries this small in-place elimination.
+//! so the solver carries this small in-place factorisation. Kept factors let a
+//! simplified Newton iteration reuse one matrix over several iterations.
 
 use nalgebra::{SMatrix, SVector};
 
-/// Solve `a x = b` in place (`b` becomes `x`, `a` is overwritten); `false` if
-/// `a` is singular to working precision.
-pub fn solve_in_place<const N: usize>(a: &mut SMatrix<f64, N, N>, b: &mut SVector<f64, N>) -> bool {
-    let scale = a.amax();
-    if scale.is_nan() || scale <= 0.0 || scale.is_infinite() {
-        return false;
-    }
-    let tiny = scale * 1e-14;
-    for k in 0..N {
-        let mut pivot = k;
-        for i in k + 1..N {
-            if a[(i, k)].abs() > a[(pivot, k)].abs() {
-                pivot = i;
-            }
+/// `P A = L U` of a square matrix, stored in place.
+#[derive(Debug, Clone, Copy)]
+pub struct Lu<const N: usize> {
+    factors: SMatrix<f64, N, N>,
+    pivots: [usize; N],
+}
+
+impl<const N: usize> Lu<N> {
+    /// Factor `a`; `None` if it is singular to working precision or not finite.
+    pub fn new(mut a: SMatrix<f64, N, N>) -> Option<Self> {
+        let scale = a.amax();
+        if scale.is_nan() || scale <= 0.0 || scale.is_infinite() {
+            return None;
         }
-        if a[(pivot, k)].abs() <= tiny {
-            return false;
-        }
-        if pivot != k {
-            a.swap_rows(k, pivot);
-            b.swap_rows(k, pivot);
-        }
-        let inv = 1.0 / a[(k, k)];
-        for i in k + 1..N {
-            let factor = a[(i, k)] * inv;
-            if factor != 0.0 {
-                for j in k + 1..N {
-                    a[(i, j)] -= factor * a[(k, j)];
+        let tiny = scale * 1e-14;
+        let mut pivots = [0; N];
+        for k in 0..N {
+            let mut pivot = k;
+            for i in k + 1..N {
+                if a[(i, k)].abs() > a[(pivot, k)].abs() {
+                    pivot = i;
                 }
-                b[i] -= factor * b[k];
+            }
+            if a[(pivot, k)].abs() <= tiny {
+                return None;
+            }
+            pivots[k] = pivot;
+            if pivot != k {
+                a.swap_rows(k, pivot);
+            }
+            let inv = 1.0 / a[(k, k)];
+            for i in k + 1..N {
+                let factor = a[(i, k)] * inv;
+                a[(i, k)] = factor;
+                if factor != 0.0 {
+                    for j in k + 1..N {
+                        a[(i, j)] -= factor * a[(k, j)];
+                    }
+                }
             }
         }
+        Some(Self { factors: a, pivots })
     }
-    for k in (0..N).rev() {
-        let mut sum = b[k];
-        for j in k + 1..N {
-            sum -= a[(k, j)] * b[j];
+
+    /// `A^-1 b`.
+    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        let a = &self.factors;
+        let mut x = *b;
+        for k in 0..N {
+            x.swap_rows(k, self.pivots[k]);
+            let xk = x[k];
+            for i in k + 1..N {
+                x[i] -= a[(i, k)] * xk;
+            }
         }
-        b[k] = sum / a[(k, k)];
+        for k in (0..N).rev() {
+            let mut sum = x[k];
+            for j in k + 1..N {
+                sum -= a[(k, j)] * x[j];
+            }
+            x[k] = sum / a[(k, k)];
+        }
+        x
     }
-    true
 }
 
 #[cfg(test)]
@@ -57,15 +81,17 @@ mod tests {
     fn solves_a_system_that_needs_pivoting() {
         let a = Matrix3::new(0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0);
         let x = Vector3::new(1.0, -2.0, 0.5);
-        let (mut lu, mut b) = (a, a * x);
-        assert!(solve_in_place(&mut lu, &mut b));
-        assert!((b - x).amax() < 1e-14, "{b}");
+        let lu = Lu::new(a).unwrap();
+        assert!((lu.solve(&(a * x)) - x).amax() < 1e-14);
+        // the factors serve any right-hand side
+        let y = Vector3::new(-3.0, 0.25, 7.0);
+        assert!((lu.solve(&(a * y)) - y).amax() < 1e-14);
     }
 
     #[test]
     fn reports_a_singular_matrix() {
-        let mut a = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0);
-        let mut b = Vector3::new(1.0, 2.0, 3.0);
-        assert!(!solve_in_place(&mut a, &mut b));
+        assert!(Lu::new(Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0)).is_none());
+        assert!(Lu::new(Matrix3::<f64>::zeros()).is_none());
+        assert!(Lu::new(Matrix3::from_element(f64::NAN)).is_none());
     }
 }

@@ -4,12 +4,21 @@
 //! the rows of the actuated DOFs (through their gearbox springs). So the
 //! `N - M` elastic rows of the arm residual and the `M` output constraints
 //! `Gamma(q_a) = Z_d` form `N` equations in `q_a` alone; each `q_m` then
-//! follows from its own actuated row. Velocities and accelerations are affine
-//! in the unknown positions: `v = c_v q + b_v`, `a = c_a q + b_a` (the BDF
-//! formulas for a step, all zero for a static solve).
+//! follows from its own actuated row (in closed form for a linear gearbox).
+//! Velocities and accelerations are affine in the unknown positions:
+//! `v = c_v q + b_v`, `a = c_a q + b_a` (the BDF formulas for a step, all zero
+//! for a static solve).
+//!
+//! The iteration is a simplified Newton: the factored matrix of one evaluation
+//! of [`Model::newton_system`] is kept while it contracts well, across
+//! iterations and steps, and each iteration costs one
+//! [`Model::newton_residual`]. The iteration stops once the estimated
+//! remaining error `theta / (1 - theta) |dq|` is below the tolerance, `theta`
+//! being the contraction of the last two steps: with a good predictor, two
+//! residual evaluations per sample.
 
-use crate::linalg;
-use flexdae_model::{Model, State};
+use crate::linalg::Lu;
+use flexdae_model::{Model, NewtonSystem, State};
 use nalgebra::{SMatrix, SVector};
 
 /// `v = c_v q + b_v` and `a = c_a q + b_a` for the arm and `v_m = c_v q_m + b_vm`
@@ -29,12 +38,9 @@ impl<const N: usize, const M: usize> Affine<N, M> {
         Self { c_v: 0.0, c_a: 0.0, b_v: SVector::zeros(), b_a: SVector::zeros(), b_vm: SVector::zeros() }
     }
 
-    pub fn arm(&self, q_a: &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>) {
-        (q_a * self.c_v + self.b_v, q_a * self.c_a + self.b_a)
-    }
-
-    pub fn motor_speed(&self, q_m: &SVector<f64, M>) -> SVector<f64, M> {
-        q_m * self.c_v + self.b_vm
+    fn state(&self, q_a: &SVector<f64, N>, q_m: &SVector<f64, M>) -> (State<N, M>, SVector<f64, N>) {
+        let x = State { q_a: *q_a, q_m: *q_m, v_a: q_a * self.c_v + self.b_v, v_m: q_m * self.c_v + self.b_vm };
+        (x, q_a * self.c_a + self.b_a)
     }
 }
 
@@ -99,13 +105,71 @@ pub enum SolveFailure {
 /// Newton settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
-    /// Converged when the Newton step is below `tolerance * max(1, |q|_inf)`.
+    /// Converged when the estimated error is below `tolerance * max(1, |q|_inf)`.
     pub tolerance: f64,
     /// Iteration limit per solve.
     pub max_iterations: usize,
     /// Largest change of any position in one iteration (a trust region that
     /// keeps far starting guesses from jumping to another branch).
     pub max_step: f64,
+    /// A kept matrix is refreshed when an iteration contracts by less than this;
+    /// 0 refreshes it every iteration (full Newton).
+    pub refresh_contraction: f64,
+}
+
+/// The kept Newton matrix of the position equations.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NewtonCache<const N: usize, const M: usize> {
+    lu: Option<Lu<N>>,
+    /// Row scales of the elastic equations (the matrix rows' largest entries).
+    scales: SVector<f64, N>,
+    /// The unscaled matrix `dr/dq_a + c_v dr/dv_a + c_a M_a`, for the motor rows.
+    newton_matrix: SMatrix<f64, N, N>,
+    motor_slopes: SVector<f64, M>,
+    /// `c_v` the matrix was built for.
+    c_v: f64,
+}
+
+impl<const N: usize, const M: usize> NewtonCache<N, M> {
+    /// No matrix yet.
+    pub fn empty() -> Self {
+        Self {
+            lu: None,
+            scales: SVector::repeat(1.0),
+            newton_matrix: SMatrix::zeros(),
+            motor_slopes: SVector::zeros(),
+            c_v: f64::NAN,
+        }
+    }
+
+    fn refresh(&mut self, roles: &RowRoles<N, M>, system: &NewtonSystem<N, M>, c_v: f64) -> bool {
+        let mut matrix = SMatrix::<f64, N, N>::zeros();
+        for (row, &k) in roles.elastic().iter().enumerate() {
+            let scale = system.newton_matrix.row(k).amax();
+            self.scales[row] = if scale > 0.0 { scale } else { 1.0 };
+            matrix.set_row(row, &(system.newton_matrix.row(k) / self.scales[row]));
+        }
+        for i in 0..M {
+            matrix.set_row(N - M + i, &system.dz_dq_a.row(i));
+        }
+        self.lu = Lu::new(matrix);
+        self.newton_matrix = system.newton_matrix;
+        self.motor_slopes = system.motor_slopes;
+        self.c_v = c_v;
+        self.lu.is_some()
+    }
+
+    /// The position equations, elastic rows scaled to position units.
+    fn equations(&self, roles: &RowRoles<N, M>, r: &SVector<f64, N>, output_error: &SVector<f64, M>) -> SVector<f64, N> {
+        let mut f = SVector::<f64, N>::zeros();
+        for (row, &k) in roles.elastic().iter().enumerate() {
+            f[row] = r[k] / self.scales[row];
+        }
+        for i in 0..M {
+            f[N - M + i] = output_error[i];
+        }
+        f
+    }
 }
 
 /// The converged positions.
@@ -116,39 +180,13 @@ pub(crate) struct Solved<const N: usize, const M: usize> {
     pub iterations: usize,
 }
 
-/// Scaled residual of the position equations: elastic rows divided by their
-/// Newton-matrix row size (so in position units), constraints as they are.
-fn equations<const N: usize, const M: usize, R: Model<N, M>>(
-    robot: &R,
-    roles: &RowRoles<N, M>,
-    affine: &Affine<N, M>,
-    q_a: &SVector<f64, N>,
-    q_m: &SVector<f64, M>,
-    z: &SVector<f64, M>,
-) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
-    let (v_a, a_a) = affine.arm(q_a);
-    let x = State { q_a: *q_a, q_m: *q_m, v_a, v_m: affine.motor_speed(q_m) };
-    let residual = robot.arm_residual(&x, &a_a);
-    let jac = robot.arm_residual_jacobians(&x, &a_a);
-    let newton_rows = jac.dq_a + jac.dv_a * affine.c_v + robot.mass_matrix(q_a) * affine.c_a;
-    let (gamma, dgamma) = (robot.output(q_a), robot.output_jacobian(q_a));
-    let mut f = SVector::<f64, N>::zeros();
-    let mut jf = SMatrix::<f64, N, N>::zeros();
-    for (row, &k) in roles.elastic().iter().enumerate() {
-        let scale = newton_rows.row(k).amax();
-        let scale = if scale > 0.0 { scale } else { 1.0 };
-        f[row] = residual[k] / scale;
-        jf.set_row(row, &(newton_rows.row(k) / scale));
-    }
-    for i in 0..M {
-        f[N - M + i] = gamma[i] - z[i];
-        jf.set_row(N - M + i, &dgamma.row(i));
-    }
-    (f, jf)
+fn finite<const K: usize>(v: &SVector<f64, K>) -> bool {
+    v.iter().all(|x| x.is_finite())
 }
 
 /// Solve the elastic rows and output constraints for `q_a`, starting from
 /// `q_a`, then each actuated row for its `q_m`, starting from `q_m`.
+#[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
 pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     roles: &RowRoles<N, M>,
@@ -157,21 +195,44 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     mut q_a: SVector<f64, N>,
     mut q_m: SVector<f64, M>,
     settings: &NewtonSettings,
+    cache: &mut NewtonCache<N, M>,
 ) -> Result<Solved<N, M>, SolveFailure> {
+    if cache.lu.is_none() || cache.c_v != affine.c_v {
+        cache.lu = None;
+    }
     let mut iterations = 0;
-    let mut converged = false;
-    let mut residual = f64::INFINITY;
-    while iterations < settings.max_iterations {
+    let mut previous: Option<f64> = None;
+    let mut r: SVector<f64, N>;
+    let mut fresh = false;
+    let mut last_step = SVector::<f64, N>::zeros();
+    loop {
+        if iterations == settings.max_iterations {
+            return Err(SolveFailure::NotConverged { iterations, residual: last_step.amax() });
+        }
         iterations += 1;
-        let (f, jf) = equations(robot, roles, affine, &q_a, &q_m, z);
-        residual = f.amax();
-        if !residual.is_finite() || !jf.iter().all(|v| v.is_finite()) {
-            return Err(SolveFailure::NotFinite { iterations });
+        if settings.refresh_contraction <= 0.0 {
+            cache.lu = None;
         }
-        let (mut matrix, mut step) = (jf, f);
-        if !linalg::solve_in_place(&mut matrix, &mut step) {
-            return Err(SolveFailure::Singular { iterations });
+        let (x, a_a) = affine.state(&q_a, &q_m);
+        let output_error;
+        if cache.lu.is_none() {
+            let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z);
+            if !finite(&system.r) || !system.newton_matrix.iter().all(|v| v.is_finite()) {
+                return Err(SolveFailure::NotFinite { iterations });
+            }
+            if !cache.refresh(roles, &system, affine.c_v) {
+                return Err(SolveFailure::Singular { iterations });
+            }
+            (r, output_error, fresh, previous) = (system.r, system.output_error, true, None);
+        } else {
+            (r, output_error) = robot.newton_residual(&x, &a_a, z);
+            if !finite(&r) || !finite(&output_error) {
+                return Err(SolveFailure::NotFinite { iterations });
+            }
         }
+        let f = cache.equations(roles, &r, &output_error);
+        let lu = cache.lu.as_ref().expect("factored above");
+        let mut step = lu.solve(&f);
         let size = step.amax();
         if !size.is_finite() {
             return Err(SolveFailure::Singular { iterations });
@@ -180,40 +241,48 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             step *= settings.max_step / size;
         }
         q_a -= step;
-        if size <= settings.tolerance * q_a.amax().max(1.0) {
-            converged = true;
+        last_step = step;
+        let tolerance = settings.tolerance * q_a.amax().max(1.0);
+        // a step this small needs no estimate of what is left
+        let mut converged = size <= tolerance * 1e-2;
+        if let Some(before) = previous {
+            let theta = size / before;
+            if theta >= settings.refresh_contraction && !fresh {
+                // slow with a kept matrix: rebuild it for the next iteration
+                cache.lu = None;
+            }
+            converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance;
+        }
+        if converged && size <= settings.max_step {
             break;
         }
-    }
-    if !converged {
-        return Err(SolveFailure::NotConverged { iterations, residual });
+        previous = Some(size);
+        fresh = false;
     }
 
-    // Each actuated row depends on its own motor only: a diagonal Newton.
-    let (v_a, a_a) = affine.arm(&q_a);
-    let mut motor_converged = false;
-    for _ in 0..settings.max_iterations {
-        let x = State { q_a, q_m, v_a, v_m: affine.motor_speed(&q_m) };
-        let r = robot.arm_residual(&x, &a_a);
-        let jac = robot.arm_residual_jacobians(&x, &a_a);
-        let mut largest: f64 = 0.0;
-        for (j, &k) in roles.motor_dof.iter().enumerate() {
-            let slope = jac.dq_m[(k, j)] + affine.c_v * jac.dv_m[(k, j)];
-            let delta = r[k] / slope;
-            if !delta.is_finite() {
-                return Err(SolveFailure::NotFinite { iterations });
-            }
-            q_m[j] -= delta;
-            largest = largest.max(delta.abs());
+    // The actuated rows at the final q_a: to first order from the last
+    // evaluation (|dq| is at the tolerance); then each row's own motor.
+    let r_final = r - cache.newton_matrix * last_step;
+    let mut r_k = SVector::<f64, M>::from_fn(|j, _| r_final[roles.motor_dof[j]]);
+    for motor_iteration in 0..settings.max_iterations {
+        let delta = r_k.component_div(&cache.motor_slopes);
+        if !finite(&delta) {
+            return Err(SolveFailure::NotFinite { iterations });
         }
-        if largest <= settings.tolerance * q_m.amax().max(1.0) {
-            motor_converged = true;
+        q_m -= delta;
+        if R::INFO.linear_gearboxes {
             break;
         }
+        if delta.amax() <= settings.tolerance * q_m.amax().max(1.0) {
+            break;
+        }
+        if motor_iteration + 1 == settings.max_iterations {
+            return Err(SolveFailure::NotConverged { iterations, residual: delta.amax() });
+        }
+        let (x, a_a) = affine.state(&q_a, &q_m);
+        let (r, _) = robot.newton_residual(&x, &a_a, z);
+        r_k = SVector::from_fn(|j, _| r[roles.motor_dof[j]]);
     }
-    if !motor_converged {
-        return Err(SolveFailure::NotConverged { iterations, residual: f64::NAN });
-    }
-    let state = State { q_a, q_m, v_a, v_m: affine.motor_speed(&q_m) };
+    let (state, a_a) = affine.state(&q_a, &q_m);
     Ok(Solved { state, a_a, iterations })
 }

@@ -30,6 +30,7 @@ pub struct Robot {
     pub dofs: Vec<String>,
     pub motors: Vec<String>,
     pub outputs: Vec<String>,
+    pub linear_gearboxes: bool,
     pub parameter_names: Vec<String>,
     pub parameter_values: Vec<f64>,
 }

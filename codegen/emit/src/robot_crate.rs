@@ -11,6 +11,8 @@ pub const REGISTRY_DIR: &str = "all-robots";
 
 /// Functions the `Model` implementation calls; the IR must provide all of them.
 const REQUIRED: &[&str] = &[
+    "newton_residual",
+    "newton_system",
     "mass_matrix",
     "coriolis",
     "gravity",
@@ -137,6 +139,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
         str_list(&r.parameter_names),
     );
     let nominal = r.parameter_values.iter().map(|v| float_literal(*v));
+    let linear_gearboxes = r.linear_gearboxes;
     let top_doc = format!(
         " The robot `{name}`, generated from `{spec_file}`.\n\
          \n\
@@ -159,7 +162,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
 
         pub mod functions;
 
-        use flexdae_model::{DynamicsTerms, Model, ParameterError, ResidualJacobians, RobotInfo, State};
+        use flexdae_model::{DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo, State};
         use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
         /// Number of arm DOFs.
@@ -181,6 +184,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
             dofs: #dofs,
             motors: #motors,
             outputs: #outputs,
+            linear_gearboxes: #linear_gearboxes,
             parameter_names: #parameter_names,
             nominal_parameters: &NOMINAL,
         };
@@ -271,6 +275,43 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
                     &mut j.dv_m.data.0,
                 );
                 j
+            }
+
+            fn newton_residual(
+                &self,
+                x: &State<N, M>,
+                a_a: &SVector<f64, N>,
+                z: &SVector<f64, M>,
+            ) -> (SVector<f64, N>, SVector<f64, M>) {
+                let (mut r, mut output_error) = (SVector::zeros(), SVector::zeros());
+                functions::newton_residual(
+                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                    vector(a_a), &[0.0], &[0.0], vector(z), &mut r.data.0, &mut output_error.data.0,
+                );
+                (r, output_error)
+            }
+
+            fn newton_system(
+                &self,
+                x: &State<N, M>,
+                a_a: &SVector<f64, N>,
+                c_v: f64,
+                c_a: f64,
+                z: &SVector<f64, M>,
+            ) -> NewtonSystem<N, M> {
+                let mut s = NewtonSystem {
+                    r: SVector::zeros(),
+                    output_error: SVector::zeros(),
+                    newton_matrix: SMatrix::zeros(),
+                    dz_dq_a: SMatrix::zeros(),
+                    motor_slopes: SVector::zeros(),
+                };
+                functions::newton_system(
+                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                    vector(a_a), &[c_v], &[c_a], vector(z), &mut s.r.data.0, &mut s.output_error.data.0,
+                    &mut s.newton_matrix.data.0, &mut s.dz_dq_a.data.0, &mut s.motor_slopes.data.0,
+                );
+                s
             }
 
             fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M> {

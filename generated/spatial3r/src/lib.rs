@@ -9,7 +9,8 @@ Runtime input: the 78 parameter values (masses, centres of mass, inertias, lengt
 #![deny(missing_docs)]
 pub mod functions;
 use flexdae_model::{
-    DynamicsTerms, Model, ParameterError, ResidualJacobians, RobotInfo, State,
+    DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo,
+    State,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Number of arm DOFs.
@@ -39,6 +40,7 @@ pub static INFO: RobotInfo = RobotInfo {
     ],
     motors: &["column.rz", "upper_arm.ry", "forearm.ry"],
     outputs: &["x", "y", "z"],
+    linear_gearboxes: false,
     parameter_names: &[
         "gravity.x",
         "gravity.y",
@@ -291,6 +293,61 @@ impl Model<N, M> for Spatial3r {
             &mut j.dv_m.data.0,
         );
         j
+    }
+    fn newton_residual(
+        &self,
+        x: &State<N, M>,
+        a_a: &SVector<f64, N>,
+        z: &SVector<f64, M>,
+    ) -> (SVector<f64, N>, SVector<f64, M>) {
+        let (mut r, mut output_error) = (SVector::zeros(), SVector::zeros());
+        functions::newton_residual(
+            &self.p,
+            vector(&x.q_a),
+            vector(&x.q_m),
+            vector(&x.v_a),
+            vector(&x.v_m),
+            vector(a_a),
+            &[0.0],
+            &[0.0],
+            vector(z),
+            &mut r.data.0,
+            &mut output_error.data.0,
+        );
+        (r, output_error)
+    }
+    fn newton_system(
+        &self,
+        x: &State<N, M>,
+        a_a: &SVector<f64, N>,
+        c_v: f64,
+        c_a: f64,
+        z: &SVector<f64, M>,
+    ) -> NewtonSystem<N, M> {
+        let mut s = NewtonSystem {
+            r: SVector::zeros(),
+            output_error: SVector::zeros(),
+            newton_matrix: SMatrix::zeros(),
+            dz_dq_a: SMatrix::zeros(),
+            motor_slopes: SVector::zeros(),
+        };
+        functions::newton_system(
+            &self.p,
+            vector(&x.q_a),
+            vector(&x.q_m),
+            vector(&x.v_a),
+            vector(&x.v_m),
+            vector(a_a),
+            &[c_v],
+            &[c_a],
+            vector(z),
+            &mut s.r.data.0,
+            &mut s.output_error.data.0,
+            &mut s.newton_matrix.data.0,
+            &mut s.dz_dq_a.data.0,
+            &mut s.motor_slopes.data.0,
+        );
+        s
     }
     fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M> {
         let mut u = SVector::zeros();
