@@ -78,7 +78,8 @@ fn every_robot_rests_consistently_and_tracks_a_small_move() {
         match outcome.steps {
             Ok(constraint) => {
                 assert!(!NON_MINIMUM_PHASE.contains(&info.name), "{}: expected the zero dynamics to diverge", info.name);
-                assert!(constraint < 1e-12, "{}: constraint residual {constraint:.3e}", info.name);
+                // the Newton tolerance, 1e-12 on positions of order 1
+                assert!(constraint < 1e-11, "{}: constraint residual {constraint:.3e}", info.name);
             }
             Err(error) => {
                 assert!(NON_MINIMUM_PHASE.contains(&info.name), "{}: {error}", info.name);

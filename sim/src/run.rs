@@ -55,9 +55,22 @@ pub fn dae_references<F: Model<N, M>, const N: usize, const M: usize>(
     hold: Hold,
     guess: &SVector<f64, N>,
 ) -> Result<(References<M>, Vec<State<N, M>>), String> {
+    let options = Options { startup, ..Options::default() };
+    dae_references_with(robot, z, h, order, options, hold, guess)
+}
+
+/// [`dae_references`] with all solver options.
+pub fn dae_references_with<F: Model<N, M>, const N: usize, const M: usize>(
+    robot: F,
+    z: &[SVector<f64, M>],
+    h: f64,
+    order: usize,
+    options: Options,
+    hold: Hold,
+    guess: &SVector<f64, N>,
+) -> Result<(References<M>, Vec<State<N, M>>), String> {
     let x0 = initial_state_at_rest(&robot, &z[0], guess).map_err(|e| format!("initial state: {e}"))?;
     let check = F::from_parameters(robot.parameters()).map_err(|e| e.to_string())?;
-    let options = Options { startup, ..Options::default() };
     let solution = solve_trajectory(robot, h, order, x0, 0.0, z, options)
         .map_err(|e| e.to_string())?
         .map_err(|e| e.error.to_string())?;

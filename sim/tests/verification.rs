@@ -9,7 +9,7 @@ use flexdae_sim::hold::Hold;
 use flexdae_sim::path::{CirclePath, OutputMap};
 use flexdae_sim::plant::Accuracy;
 use flexdae_sim::profile::{Motion, PolynomialStep, SnapProfile};
-use flexdae_sim::run::{LoopSetup, closed_loop, dae_references, sample_outputs};
+use flexdae_sim::run::{LoopSetup, closed_loop, dae_references, dae_references_with, sample_outputs};
 use flexdae_solver::{Feedforward, Options, Startup, StepError, initial_state_at_rest};
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -160,7 +160,10 @@ fn undamped_flexible_joint_feedforward_matches_the_flat_inverse() {
     let mut errors = Vec::new();
     for h in [0.004, 0.002, 0.001] {
         let z = sample_outputs(&path, &map, h, (0.4 / h) as usize);
-        let (refs, states) = dae_references(flat.robot.clone(), &z, h, 4, Startup::AtRest, Hold::Sample, &guess).unwrap();
+        // positions to rounding: u holds their fourth difference
+        let mut options = Options::default();
+        options.newton.tolerance = 1e-15;
+        let (refs, states) = dae_references_with(flat.robot.clone(), &z, h, 4, options, Hold::Sample, &guess).unwrap();
         let (mut worst, mut scale) = (0.0_f64, 0.0_f64);
         for (k, u) in refs.u.iter().enumerate() {
             let t = k as f64 * h;

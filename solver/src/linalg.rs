@@ -54,8 +54,11 @@ impl<const N: usize> Lu<N> {
     pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
         let a = &self.factors;
         let mut x = *b;
+        // the factors hold whole swapped rows: permute first, then substitute
+        for (k, &pivot) in self.pivots.iter().enumerate() {
+            x.swap_rows(k, pivot);
+        }
         for k in 0..N {
-            x.swap_rows(k, self.pivots[k]);
             let xk = x[k];
             for i in k + 1..N {
                 x[i] -= a[(i, k)] * xk;

@@ -243,8 +243,10 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         q_a -= step;
         last_step = step;
         let tolerance = settings.tolerance * q_a.amax().max(1.0);
-        // a step this small needs no estimate of what is left
-        let mut converged = size <= tolerance * 1e-2;
+        // a step this small needs no estimate of what is left; nor one at the
+        // rounding level of the positions, which iterating cannot shrink
+        let rounding = 8.0 * f64::EPSILON * q_a.amax().max(1.0);
+        let mut converged = size <= (tolerance * 1e-2).max(rounding);
         if let Some(before) = previous {
             let theta = size / before;
             if theta >= settings.refresh_contraction && !fresh {
