@@ -1,13 +1,10 @@
 //! `flexdae bench`: time the feedforward step over a circle like the paper's.
 
 use crate::robot::resolve;
-use flexdae_model::{Model, State};
+use flexdae_model::Model;
 use flexdae_robots::RobotVisitor;
-use flexdae_sim::path::{CirclePath, OutputMap};
-use flexdae_sim::profile::SnapProfile;
-use flexdae_sim::run::sample_outputs;
-use flexdae_solver::{Feedforward, Options, initial_state_at_rest};
-use nalgebra::{SVector, Vector3};
+use flexdae_sim::scenario::{Scenario, scenario};
+use flexdae_solver::{Feedforward, Options};
 use serde_json::json;
 use std::hint::black_box;
 use std::path::Path;
@@ -20,27 +17,6 @@ pub struct Request<'a> {
     pub order: usize,
     pub steps: usize,
     pub repeats: usize,
-}
-
-/// The paper's circle (25 mm, 0.5 m/s, 15 m/s^2) through the tool point of the
-/// configuration with every DOF at 0.3 rad (0 for the elastic ones), in the
-/// plane of the first two position outputs.
-pub fn bench_path<const N: usize, const M: usize, R: Model<N, M>>(robot: &R) -> Result<(CirclePath, SVector<f64, N>), String> {
-    let mut guess = SVector::<f64, N>::zeros();
-    for (k, dof) in R::INFO.dofs.iter().enumerate() {
-        if R::INFO.motors.contains(dof) {
-            guess[k] = if k % 2 == 0 { 0.3 } else { -0.3 };
-        }
-    }
-    let axes: Vec<usize> = R::INFO.outputs.iter().filter_map(|o| ["x", "y", "z"].iter().position(|a| a == o)).collect();
-    if axes.len() < 2 {
-        return Err(format!("{}: the bench path needs two position outputs", R::INFO.name));
-    }
-    let (mut toward, mut heading) = (Vector3::zeros(), Vector3::zeros());
-    toward[axes[0]] = -1.0;
-    heading[axes[1]] = 1.0;
-    let profile = SnapProfile::new(2.0 * std::f64::consts::PI, 20.0, 600.0, 1.0 / 30.0).map_err(|e| e.to_string())?;
-    Ok((CirclePath::through(robot.tool_pose(&guess).0, toward, heading, 0.025, profile), guess))
 }
 
 struct Bench<'a> {
@@ -56,10 +32,7 @@ impl RobotVisitor for Bench<'_> {
 
     fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
         let Request { h, order, steps, repeats, .. } = *self.request;
-        let (path, guess) = bench_path(&robot)?;
-        let map = OutputMap::<M>::new(R::INFO.outputs, &robot.output(&guess));
-        let z = sample_outputs(&path, &map, h, steps);
-        let x0: State<N, M> = initial_state_at_rest(&robot, &z[0], &guess).map_err(|e| format!("initial state: {e}"))?;
+        let Scenario { x0, z } = scenario(&robot, h, steps)?;
         let fresh = || Feedforward::new(robot.clone(), h, order, x0, 0.0, Options::default()).map_err(|e| e.to_string());
         // warm-up, and the iteration count
         let mut ffw = fresh()?;

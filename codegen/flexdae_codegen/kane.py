@@ -17,10 +17,10 @@ Jacobians ``Jv_i = d p_i / d q`` (centre of mass, base frame) and
     c   = -sum_i m_i Jv_i^T (dJv_i/dt v) + Jw_i^T (J_i dJw_i/dt v + w_i x J_i w_i)
     g   =  sum_i m_i Jv_i^T g_vec
 
-The arm residual ``r = M_a a - c - g - tau_a`` is built as Kane's generalized
-inertia forces of the body accelerations, ``sum_i m_i Jv_i^T a_i + Jw_i^T (J_i
-alpha_i + w_i x J_i w_i)``, which costs O(N^2) operations where forming
-``M_a a`` would cost O(N^3).
+The arm residual ``r = M_a a - c - g - tau_a`` is built by a second,
+independent route, the recursive Newton-Euler algorithm (:func:`newton_euler`):
+O(N) operations where Kane's projections cost O(N^2) and forming ``M_a a``
+O(N^3). The tests check that both routes agree.
 """
 
 from __future__ import annotations
@@ -91,7 +91,6 @@ class Derivation:
     tau_a: ca.SX
     tau_m: ca.SX
     motor_inertia: ca.SX  # diagonal of M_m
-    inertia_forces: ca.SX  # M_a a_a - c, from the body accelerations
     tool_position: ca.SX
     tool_rotation: ca.SX
     output: ca.SX
@@ -100,7 +99,7 @@ class Derivation:
 
     @property
     def arm_residual(self) -> ca.SX:
-        return self.inertia_forces - self.gravity - self.tau_a
+        return newton_euler(self.spec, self.p, self.q_a, self.v_a, self.a_a) - self.tau_a
 
     @property
     def motor_torque(self) -> ca.SX:
@@ -127,7 +126,6 @@ def derive(spec: RobotSpec) -> Derivation:
     mass_matrix = ca.SX.zeros(n, n)
     coriolis = ca.SX.zeros(n, 1)
     gravity = ca.SX.zeros(n, 1)
-    inertia_forces = ca.SX.zeros(n, 1)
     tau_a = ca.SX.zeros(n, 1)
     tau_m = ca.SX.zeros(m, 1)
     motor_inertia = ca.SX.zeros(m, 1)
@@ -175,11 +173,6 @@ def derive(spec: RobotSpec) -> Derivation:
         coriolis -= mass * ca.mtimes(jv.T, accel_bias) + ca.mtimes(
             jw.T, ca.mtimes(inertia, alpha_bias) + gyroscopic
         )
-        com_accel = ca.mtimes(jv, a_a) + accel_bias
-        alpha = ca.mtimes(jw, a_a) + alpha_bias
-        inertia_forces += mass * ca.mtimes(jv.T, com_accel) + ca.mtimes(
-            jw.T, ca.mtimes(inertia, alpha) + gyroscopic
-        )
         gravity += mass * ca.mtimes(jv.T, g_vec)
         if body.name == spec.tool_body:
             tool_position = origin + ca.mtimes(rot, p.vec3("tool.offset"))
@@ -204,7 +197,6 @@ def derive(spec: RobotSpec) -> Derivation:
         tau_a=tau_a,
         tau_m=tau_m,
         motor_inertia=motor_inertia,
-        inertia_forces=inertia_forces,
         tool_position=tool_position,
         tool_rotation=tool_rotation,
         output=output,
@@ -220,3 +212,64 @@ def _inertia_tensor(p: Parameters, body: str) -> ca.SX:
         ca.horzcat(e["xy"], e["yy"], e["yz"]),
         ca.horzcat(e["xz"], e["yz"], e["zz"]),
     )
+
+
+def newton_euler(spec: RobotSpec, p: Parameters, q_a: ca.SX, v_a: ca.SX, a_a: ca.SX) -> ca.SX:
+    """``M_a(q) a - c(q, v) - g(q)`` by the recursive Newton-Euler algorithm.
+
+    Forward pass in base coordinates over the elementary DOFs: each frame's
+    origin acceleration, angular velocity and acceleration (gravity enters as
+    an upward acceleration of the base). Backward pass: the force and moment
+    that the chain beyond each DOF needs, projected on the DOF's axis.
+    """
+    rot = ca.SX.eye(3)
+    omega, alpha = ca.SX.zeros(3, 1), ca.SX.zeros(3, 1)
+    origin = ca.SX.zeros(3, 1)
+    accel = -p.vec3("gravity")  # of the frame origin
+    joints = []  # per DOF: (is_rotation, axis in base coordinates, origin)
+    loads = []  # per body: (index of its last DOF, force, moment about its centre, centre)
+    previous_length = ca.SX.zeros(3, 1)
+    k = 0
+    for body in spec.bodies:
+        arm = ca.mtimes(rot, previous_length)
+        origin = origin + arm
+        accel = accel + ca.cross(alpha, arm) + ca.cross(omega, ca.cross(omega, arm))
+        for dof in body.joint:
+            axis = ca.mtimes(rot, unit(dof.axis[1]))
+            q, v, a = q_a[k], v_a[k], a_a[k]
+            joints.append((dof.is_rotation, axis, origin))
+            if dof.is_rotation:
+                alpha = alpha + axis * a + ca.cross(omega, axis * v)
+                omega = omega + axis * v
+                rot = ca.mtimes(rot, rotation(dof.axis[1], q))
+            else:
+                shift = axis * q
+                accel = (accel + axis * a + 2 * ca.cross(omega, axis * v)
+                         + ca.cross(alpha, shift) + ca.cross(omega, ca.cross(omega, shift)))
+                origin = origin + shift
+            k += 1
+        offset = ca.mtimes(rot, p.vec3(f"{body.name}.com"))
+        centre = origin + offset
+        centre_accel = accel + ca.cross(alpha, offset) + ca.cross(omega, ca.cross(omega, offset))
+        force = p[f"{body.name}.mass"] * centre_accel
+        inertia = _inertia_tensor(p, body.name)
+        omega_b, alpha_b = ca.mtimes(rot.T, omega), ca.mtimes(rot.T, alpha)
+        moment = ca.mtimes(rot, ca.mtimes(inertia, alpha_b) + ca.cross(omega_b, ca.mtimes(inertia, omega_b)))
+        loads.append((k - 1, force, moment, centre))
+        previous_length = p.vec3(f"{body.name}.length")
+
+    n = q_a.numel()
+    tau = ca.SX.zeros(n, 1)
+    # the wrench the chain beyond the current DOF needs: force, and moment about `point`
+    force, moment, point = ca.SX.zeros(3, 1), ca.SX.zeros(3, 1), ca.SX.zeros(3, 1)
+    pending = list(loads)  # by body; each body's last-DOF index does not decrease
+    for j in range(n - 1, -1, -1):
+        is_rotation, axis, joint_origin = joints[j]
+        while pending and pending[-1][0] >= j:  # bodies that DOF j carries
+            _, f_b, n_b, c_b = pending.pop()
+            moment = moment + n_b + ca.cross(c_b - point, f_b)
+            force = force + f_b
+        moment = moment + ca.cross(point - joint_origin, force)
+        point = joint_origin
+        tau[j] = ca.dot(axis, moment) if is_rotation else ca.dot(axis, force)
+    return tau

@@ -13,3 +13,4 @@ pub mod plant;
 pub mod profile;
 pub mod report;
 pub mod run;
+pub mod scenario;

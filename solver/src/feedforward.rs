@@ -110,19 +110,26 @@ pub struct Sample<const N: usize, const M: usize> {
     pub iterations: usize,
 }
 
-/// The last `MAX_ORDER` solved states, newest first.
+/// The last `MAX_ORDER` solved states in a ring.
 #[derive(Debug, Clone, Copy)]
 struct History<const N: usize, const M: usize> {
     states: [State<N, M>; MAX_ORDER],
+    /// Where the newest state is.
+    newest: usize,
     /// How many entries are real (the rest repeat the oldest).
     len: usize,
 }
 
 impl<const N: usize, const M: usize> History<N, M> {
     fn push(&mut self, x: State<N, M>) {
-        self.states.copy_within(0..MAX_ORDER - 1, 1);
-        self.states[0] = x;
+        self.newest = (self.newest + MAX_ORDER - 1) % MAX_ORDER;
+        self.states[self.newest] = x;
         self.len = (self.len + 1).min(MAX_ORDER);
+    }
+
+    /// The state `j` samples back (0: the newest).
+    fn back(&self, j: usize) -> &State<N, M> {
+        &self.states[(self.newest + j) % MAX_ORDER]
     }
 }
 
@@ -192,7 +199,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             Startup::AtRest => MAX_ORDER,
             Startup::RampUp => 1,
         };
-        let history = History { states: [x0; MAX_ORDER], len };
+        let history = History { states: [x0; MAX_ORDER], newest: 0, len };
         Ok(Self { robot, roles, h, order, options, history, cache: NewtonCache::empty(), t: t0 })
     }
 
@@ -208,7 +215,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
 
     /// The last solved state.
     pub fn state(&self) -> &State<N, M> {
-        &self.history.states[0]
+        self.history.back(0)
     }
 
     /// Sample time.
@@ -224,11 +231,11 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         }
         let order = self.order.min(self.history.len);
         let alpha = bdf::coefficients(order);
-        let past = &self.history.states;
+        let past = &self.history;
         let (mut hq_a, mut hv_a) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
         let (mut hq_m, mut hv_m) = (SVector::<f64, M>::zeros(), SVector::<f64, M>::zeros());
-        for (j, x) in past.iter().enumerate().take(order) {
-            let a = alpha[j + 1];
+        for j in 0..order {
+            let (x, a) = (past.back(j), alpha[j + 1]);
             hq_a += x.q_a * a;
             hv_a += x.v_a * a;
             hq_m += x.q_m * a;
@@ -248,14 +255,14 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         let degree = (self.history.len - 1).min(4);
         let w = bdf::extrapolation(degree);
         let (mut q_a, mut q_m) = (SVector::<f64, N>::zeros(), SVector::<f64, M>::zeros());
-        for (j, x) in past.iter().enumerate().take(degree + 1) {
-            q_a += x.q_a * w[j];
-            q_m += x.q_m * w[j];
+        for (j, weight) in w.iter().enumerate().take(degree + 1) {
+            q_a += past.back(j).q_a * *weight;
+            q_m += past.back(j).q_m * *weight;
         }
 
-        // the kept matrix is part of the solver state: a failed step leaves it as it was
-        let mut cache = self.cache;
-        let solved = positions::solve(&self.robot, &self.roles, &affine, z_next, q_a, q_m, &self.options.newton, &mut cache)
+        // a failed step may leave a refreshed Newton matrix behind: it is only an
+        // aid to the next iteration, not part of the solution
+        let solved = positions::solve(&self.robot, &self.roles, &affine, z_next, q_a, q_m, &self.options.newton, &mut self.cache)
             .map_err(|f| StepError::from_failure(t, f))?;
         let x = solved.state;
         let a_m = (x.v_m * a0 + hv_m) / h;
@@ -264,7 +271,6 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             return Err(StepError::NotFinite { t, what: "solution" });
         }
         self.history.push(x);
-        self.cache = cache;
         self.t = t;
         Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations })
     }

@@ -75,6 +75,19 @@ impl<const N: usize> Lu<N> {
     }
 }
 
+impl<const N: usize> Lu<N> {
+    /// `A^-1`, column by column.
+    pub fn inverse(&self) -> SMatrix<f64, N, N> {
+        let mut inverse = SMatrix::<f64, N, N>::zeros();
+        for j in 0..N {
+            let mut e = SVector::<f64, N>::zeros();
+            e[j] = 1.0;
+            inverse.set_column(j, &self.solve(&e));
+        }
+        inverse
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -89,6 +102,7 @@ mod tests {
         // the factors serve any right-hand side
         let y = Vector3::new(-3.0, 0.25, 7.0);
         assert!((lu.solve(&(a * y)) - y).amax() < 1e-14);
+        assert!((lu.inverse() * a - Matrix3::identity()).amax() < 1e-14);
     }
 
     #[test]

@@ -120,7 +120,9 @@ pub struct NewtonSettings {
 /// The kept Newton matrix of the position equations.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct NewtonCache<const N: usize, const M: usize> {
-    lu: Option<Lu<N>>,
+    /// The inverse of the scaled matrix (from its LU factors): for the small
+    /// systems here one matrix-vector product solves faster than substitution.
+    inverse: Option<SMatrix<f64, N, N>>,
     /// Row scales of the elastic equations (the matrix rows' largest entries).
     scales: SVector<f64, N>,
     /// The unscaled matrix `dr/dq_a + c_v dr/dv_a + c_a M_a`, for the motor rows.
@@ -134,7 +136,7 @@ impl<const N: usize, const M: usize> NewtonCache<N, M> {
     /// No matrix yet.
     pub fn empty() -> Self {
         Self {
-            lu: None,
+            inverse: None,
             scales: SVector::repeat(1.0),
             newton_matrix: SMatrix::zeros(),
             motor_slopes: SVector::zeros(),
@@ -152,11 +154,11 @@ impl<const N: usize, const M: usize> NewtonCache<N, M> {
         for i in 0..M {
             matrix.set_row(N - M + i, &system.dz_dq_a.row(i));
         }
-        self.lu = Lu::new(matrix);
+        self.inverse = Lu::new(matrix).map(|lu| lu.inverse()).filter(|inv| inv.iter().all(|v| v.is_finite()));
         self.newton_matrix = system.newton_matrix;
         self.motor_slopes = system.motor_slopes;
         self.c_v = c_v;
-        self.lu.is_some()
+        self.inverse.is_some()
     }
 
     /// The position equations, elastic rows scaled to position units.
@@ -180,8 +182,9 @@ pub(crate) struct Solved<const N: usize, const M: usize> {
     pub iterations: usize,
 }
 
-fn finite<const K: usize>(v: &SVector<f64, K>) -> bool {
-    v.iter().all(|x| x.is_finite())
+/// Whether every entry is finite (a NaN or infinity makes the sum non-finite).
+fn finite<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> bool {
+    v.sum().is_finite() || v.iter().all(|x| x.is_finite())
 }
 
 /// Solve the elastic rows and output constraints for `q_a`, starting from
@@ -197,8 +200,8 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     settings: &NewtonSettings,
     cache: &mut NewtonCache<N, M>,
 ) -> Result<Solved<N, M>, SolveFailure> {
-    if cache.lu.is_none() || cache.c_v != affine.c_v {
-        cache.lu = None;
+    if cache.c_v != affine.c_v {
+        cache.inverse = None;
     }
     let mut iterations = 0;
     let mut previous: Option<f64> = None;
@@ -211,13 +214,13 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         }
         iterations += 1;
         if settings.refresh_contraction <= 0.0 {
-            cache.lu = None;
+            cache.inverse = None;
         }
         let (x, a_a) = affine.state(&q_a, &q_m);
         let output_error;
-        if cache.lu.is_none() {
+        if cache.inverse.is_none() {
             let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z);
-            if !finite(&system.r) || !system.newton_matrix.iter().all(|v| v.is_finite()) {
+            if !finite(&system.r) || !finite(&system.newton_matrix) {
                 return Err(SolveFailure::NotFinite { iterations });
             }
             if !cache.refresh(roles, &system, affine.c_v) {
@@ -231,8 +234,8 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             }
         }
         let f = cache.equations(roles, &r, &output_error);
-        let lu = cache.lu.as_ref().expect("factored above");
-        let mut step = lu.solve(&f);
+        let inverse = cache.inverse.as_ref().expect("factored above");
+        let mut step = inverse * f;
         let size = step.amax();
         if !size.is_finite() {
             return Err(SolveFailure::Singular { iterations });
@@ -251,7 +254,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             let theta = size / before;
             if theta >= settings.refresh_contraction && !fresh {
                 // slow with a kept matrix: rebuild it for the next iteration
-                cache.lu = None;
+                cache.inverse = None;
             }
             converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance;
         }
