@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all check-generated test lint demo
+.PHONY: help venv generate generate-all check-generated test lint demo bench bench-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
@@ -12,6 +12,8 @@ help:
 	@echo "make check-generated                           regenerate into a scratch folder and diff with generated/"
 	@echo "make demo                                      the paper's simulation example (out/paper/)"
 	@echo "make test                                      the whole test suite (what CI runs)"
+	@echo "make bench                                     criterion benchmarks of every generated robot"
+	@echo "make bench-peer [SPEC=..] [TOL=..]             flexdae's step beside CasADi's fast_newton in C"
 
 # The Python environment of the code generator, from pinned requirements.
 $(VENV)/.installed: codegen/requirements.txt
@@ -48,3 +50,17 @@ test: venv
 # The main job: the paper's Section IX example (table, out/paper/results.json, CSV, SVG plots).
 demo:
 	cargo run --quiet --release -p flexdae -- demo --experiment experiments/paper.yaml --out out/paper
+
+bench:
+	cargo bench -p flexdae-benches
+
+# flexdae's backward-Euler step beside the same step built with CasADi's
+# fast_newton rootfinder, generated to C and compiled -O3 -march=native, on the
+# same trajectory; prints both times, the ratio and how far the torques differ.
+SPEC ?= robot-specs/planar5dof.yaml
+TOL ?= 1e-12
+bench-peer: venv
+	cargo build --quiet --release -p flexdae
+	@mkdir -p out/peer
+	./target/release/flexdae bench --spec $(SPEC) --h 0.0005 --order 1 --steps 1000 --tolerance $(TOL) --export out/peer > out/peer/flexdae_bench.json
+	cd out/peer && ../../.venv/bin/python ../../benches/peer/casadi_peer.py --spec $(abspath $(SPEC)) --dir . --h 0.0005

@@ -1,7 +1,7 @@
 //! Every generated Jacobian against central finite differences of its generated
 //! function, for every robot in `generated/`, at random states and parameters.
 
-use flexdae_model::{Model, State};
+use flexdae_model::{Model, State, Trig};
 use flexdae_robots::{ROBOTS, RobotVisitor};
 use flexdae_tests::{dynamic, finite_difference, random_parameters, random_state, random_vector, relative_error, rng};
 use nalgebra::{DMatrix, DVector, SVector};
@@ -84,7 +84,7 @@ fn sample_checks<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed
     // with slopes c_v and c_a
     let (c_v, c_a) = (2083.3, 4.34e6);
     let z: SVector<f64, M> = random_vector(&mut rng, 1.0);
-    let system = robot.newton_system(&x, &a_a, c_v, c_a, &z);
+    let system = robot.newton_system(&x, &a_a, c_v, c_a, &z, &Trig::of(&x.q_a));
     let along_positions = finite_difference(
         |d| {
             let dq: SVector<f64, N> = svec(d);
@@ -148,8 +148,8 @@ fn consistency<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed: 
     };
     let residual = robot.arm_residual(&x, &a_a);
     let z: SVector<f64, M> = random_vector(&mut rng, 1.0);
-    let (fused_r, fused_e) = robot.newton_residual(&x, &a_a, &z);
-    let system = robot.newton_system(&x, &a_a, 1.0, 1.0, &z);
+    let (fused_r, fused_e) = robot.newton_residual(&x, &a_a, &z, &Trig::of(&x.q_a));
+    let system = robot.newton_system(&x, &a_a, 1.0, 1.0, &z, &Trig::of(&x.q_a));
     expect("newton_residual r", (fused_r - residual).amax(), residual.amax());
     expect("newton_system r", (system.r - residual).amax(), residual.amax());
     let output_error = robot.output(&x.q_a) - z;

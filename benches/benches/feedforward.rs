@@ -47,8 +47,9 @@ impl RobotVisitor for Benches<'_> {
         let mut group = self.c.benchmark_group(format!("functions/{name}"));
         let a_a = SVector::<f64, N>::repeat(0.1);
         let z0 = z[0];
-        group.bench_function("newton_residual", |b| b.iter(|| robot.newton_residual(black_box(&x0), &a_a, &z0)));
-        group.bench_function("newton_system", |b| b.iter(|| robot.newton_system(black_box(&x0), &a_a, 2000.0, 4e6, &z0)));
+        let trig = flexdae_model::Trig::of(&x0.q_a);
+        group.bench_function("newton_residual", |b| b.iter(|| robot.newton_residual(black_box(&x0), &a_a, &z0, &trig)));
+        group.bench_function("newton_system", |b| b.iter(|| robot.newton_system(black_box(&x0), &a_a, 2000.0, 4e6, &z0, &trig)));
         group.bench_function("arm_residual_jacobians", |b| b.iter(|| robot.arm_residual_jacobians(black_box(&x0), &a_a)));
         group.bench_function("motor_torque", |b| b.iter(|| robot.motor_torque(black_box(&x0), &SVector::zeros())));
         group.finish();

@@ -17,6 +17,11 @@ pub struct Request<'a> {
     pub order: usize,
     pub steps: usize,
     pub repeats: usize,
+    /// Newton tolerance on the positions (relative to max(1, |q|)).
+    pub tolerance: f64,
+    /// Where to write the reference, start state, parameters and torques, for
+    /// a peer implementation to run the same trajectory.
+    pub export: Option<&'a Path>,
 }
 
 struct Bench<'a> {
@@ -31,14 +36,22 @@ impl RobotVisitor for Bench<'_> {
     type Output = Result<String, String>;
 
     fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
-        let Request { h, order, steps, repeats, .. } = *self.request;
+        let Request { h, order, steps, repeats, export, tolerance, .. } = *self.request;
+        let mut options = Options::default();
+        options.newton.tolerance = tolerance;
         let Scenario { x0, z } = scenario(&robot, h, steps)?;
-        let fresh = || Feedforward::new(robot.clone(), h, order, x0, 0.0, Options::default()).map_err(|e| e.to_string());
+        let fresh = || Feedforward::new(robot.clone(), h, order, x0, 0.0, options).map_err(|e| e.to_string());
         // warm-up, and the iteration count
         let mut ffw = fresh()?;
         let mut iterations = 0usize;
+        let mut torques = Vec::with_capacity(steps);
         for zk in &z[1..] {
-            iterations += ffw.step(zk).map_err(|e| e.to_string())?.iterations;
+            let sample = ffw.step(zk).map_err(|e| e.to_string())?;
+            iterations += sample.iterations;
+            torques.push(sample.u);
+        }
+        if let Some(dir) = export {
+            write_exchange(dir, &robot, h, &z, &x0, &torques)?;
         }
         // whole trajectories: the median per-step time
         let mut per_run = Vec::with_capacity(repeats);
@@ -74,9 +87,42 @@ impl RobotVisitor for Bench<'_> {
             "ns_per_step_max": single[single.len() - 1],
             "newton_iterations_mean": iterations as f64 / steps as f64,
             "repeats": repeats,
+            "newton_tolerance": tolerance,
         });
         Ok(report.to_string())
     }
+}
+
+fn csv_row(values: impl Iterator<Item = f64>) -> String {
+    values.map(|v| format!("{v:e}")).collect::<Vec<_>>().join(",") + "\n"
+}
+
+/// The files a peer reads: `reference.csv` (t, z), `initial_state.csv`
+/// (q_a, q_m, v_a, v_m), `parameters.csv` (name, value) and `flexdae_u.csv`
+/// (t, u: flexdae's torques, sample 1 on).
+fn write_exchange<const N: usize, const M: usize, R: Model<N, M>>(
+    dir: &Path,
+    robot: &R,
+    h: f64,
+    z: &[nalgebra::SVector<f64, M>],
+    x0: &flexdae_model::State<N, M>,
+    u: &[nalgebra::SVector<f64, M>],
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let write = |name: &str, text: String| std::fs::write(dir.join(name), text).map_err(|e| format!("{}: {e}", dir.join(name).display()));
+    let mut reference = String::new();
+    for (k, zk) in z.iter().enumerate() {
+        reference += &csv_row(std::iter::once(k as f64 * h).chain(zk.iter().copied()));
+    }
+    write("reference.csv", reference)?;
+    write("initial_state.csv", csv_row(x0.q_a.iter().chain(x0.q_m.iter()).chain(x0.v_a.iter()).chain(x0.v_m.iter()).copied()))?;
+    let names = R::INFO.parameter_names.iter().zip(robot.parameters()).map(|(n, v)| format!("{n},{v:e}\n"));
+    write("parameters.csv", names.collect())?;
+    let mut torques = String::new();
+    for (k, uk) in u.iter().enumerate() {
+        torques += &csv_row(std::iter::once((k + 1) as f64 * h).chain(uk.iter().copied()));
+    }
+    write("flexdae_u.csv", torques)
 }
 
 /// Run `flexdae bench`.

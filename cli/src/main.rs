@@ -73,6 +73,12 @@ enum Command {
         /// Timed trajectories (after one warm-up).
         #[arg(long, default_value_t = 50)]
         repeats: usize,
+        /// Also write the reference, start state, parameters and torques here.
+        #[arg(long)]
+        export: Option<PathBuf>,
+        /// Newton tolerance on the positions, relative to max(1, |q|).
+        #[arg(long, default_value_t = flexdae_solver::Options::default().newton.tolerance)]
+        tolerance: f64,
     },
     /// Run the paper's simulation example: table, results.json, CSV signals and plots.
     Demo {
@@ -96,8 +102,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
         Command::Demo { experiment, out } => demo::run_demo(&experiment, &out),
-        Command::Bench { spec, h, order, steps, repeats } => {
-            bench::run(&bench::Request { spec: &spec, h, order, steps, repeats })
+        Command::Bench { spec, h, order, steps, repeats, export, tolerance } => {
+            bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref() })
         }
         Command::Ffw { spec, reference, h, order, startup, initial_configuration, out } => ffw::run(&ffw::Request {
             spec: &spec,

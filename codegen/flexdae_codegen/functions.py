@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from . import kane
 from .kane import Derivation
 
 
@@ -61,24 +62,36 @@ def build(d: Derivation) -> list[ModelFunction]:
     # The Newton system of a feedforward step: velocities and accelerations are
     # affine in the positions with slopes c_v and c_a, so the iteration matrix is
     # dr/dq_a + c_v dr/dv_a + c_a M_a; each actuated row's slope in its motor
-    # position is dr/dq_m + c_v dr/dv_m.
+    # position is dr/dq_m + c_v dr/dv_m. cos q_a and sin q_a are inputs of their
+    # own: the solver computes them once per step and updates them as the
+    # iteration moves q_a (d sin/dq = cos, d cos/dq = -sin below).
     c_v, c_a, z = ca.SX.sym("c_v"), ca.SX.sym("c_a"), ca.SX.sym("z", d.output.numel())
-    newton_matrix = (
-        ca.jacobian(residual, d.q_a) + c_v * ca.jacobian(residual, d.v_a) + c_a * d.mass_matrix
-    )
+    n = d.q_a.numel()
+    cos_q, sin_q = ca.SX.sym("cos_q", n), ca.SX.sym("sin_q", n)
+    trig = (cos_q, sin_q)
+    residual_t = kane.newton_euler(d.spec, d.p, d.q_a, d.v_a, d.a_a, trig) - d.tau_a
+    output_t = kane.tool_output(d.spec, d.p, d.q_a, trig)
+
+    def d_dq(expr):
+        """Total derivative in q_a, through q_a itself and its cosine and sine."""
+        return (ca.jacobian(expr, d.q_a) + ca.mtimes(ca.jacobian(expr, sin_q), ca.diag(cos_q))
+                - ca.mtimes(ca.jacobian(expr, cos_q), ca.diag(sin_q)))
+
+    newton_matrix = d_dq(residual_t) + c_v * ca.jacobian(residual_t, d.v_a) + c_a * ca.jacobian(residual_t, d.a_a)
     motor_slopes = ca.vertcat(*(
-        ca.jacobian(residual[k], d.q_m[j]) + c_v * ca.jacobian(residual[k], d.v_m[j])
+        ca.jacobian(residual_t[k], d.q_m[j]) + c_v * ca.jacobian(residual_t[k], d.v_m[j])
         for j, k in enumerate(motor_rows(d))
     )) if d.q_m.numel() else ca.SX.zeros(0, 1)
-    output_error = d.output - z
-    newton_inputs = state + [d.a_a, c_v, c_a, z]
-    newton_names = state_names + ["a_a", "c_v", "c_a", "z"]
+    output_error = output_t - z
+    newton_inputs = state + [d.a_a, c_v, c_a, z, cos_q, sin_q]
+    newton_names = state_names + ["a_a", "c_v", "c_a", "z", "cos_q", "sin_q"]
     return [
-        fn("newton_residual", newton_inputs, newton_names, [residual, output_error],
+        fn("newton_residual", newton_inputs, newton_names, [residual_t, output_error],
            ["r", "output_error"],
-           "Residuals of a feedforward step: the arm residual and `Gamma(q_a) - z`."),
+           "Residuals of a feedforward step: the arm residual and `Gamma(q_a) - z`, with "
+           "`cos q_a`, `sin q_a` as inputs."),
         fn("newton_system", newton_inputs, newton_names,
-           [residual, output_error, newton_matrix, ca.jacobian(d.output, d.q_a), motor_slopes],
+           [residual_t, output_error, newton_matrix, d_dq(output_t), motor_slopes],
            ["r", "output_error", "newton_matrix", "dz_dq_a", "motor_slopes"],
            "Residuals and derivatives of a feedforward step: `dr/dq_a + c_v dr/dv_a + c_a M_a`, "
            "`dGamma/dq_a`, and each actuated row's slope `dr_k/dq_m,j + c_v dr_k/dv_m,j` in "

@@ -34,9 +34,10 @@ from .spec import INERTIA_KEYS, XYZ, RobotSpec
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
 
 
-def rotation(axis: str, angle: ca.SX) -> ca.SX:
-    """Right-handed rotation matrix about a coordinate axis ('x', 'y' or 'z')."""
-    c, s = ca.cos(angle), ca.sin(angle)
+def rotation(axis: str, angle: ca.SX, trig: tuple[ca.SX, ca.SX] | None = None) -> ca.SX:
+    """Right-handed rotation matrix about a coordinate axis ('x', 'y' or 'z');
+    ``trig = (cos, sin)`` of the angle where they are given as inputs."""
+    c, s = trig if trig is not None else (ca.cos(angle), ca.sin(angle))
     if axis == "x":
         return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c, -s), ca.horzcat(0, s, c))
     if axis == "y":
@@ -179,9 +180,7 @@ def derive(spec: RobotSpec) -> Derivation:
             tool_rotation = rot
         previous_length = p.vec3(f"{body.name}.length")
 
-    rpy = dict(zip(("rx", "ry", "rz"), roll_pitch_yaw(tool_rotation)))
-    position = {a: tool_position[i] for i, a in enumerate(XYZ)}
-    output = ca.vertcat(*(position[o] if o in position else rpy[o] for o in spec.outputs))
+    output = outputs_of(spec, tool_position, tool_rotation)
     return Derivation(
         spec=spec,
         p=p,
@@ -214,8 +213,12 @@ def _inertia_tensor(p: Parameters, body: str) -> ca.SX:
     )
 
 
-def newton_euler(spec: RobotSpec, p: Parameters, q_a: ca.SX, v_a: ca.SX, a_a: ca.SX) -> ca.SX:
-    """``M_a(q) a - c(q, v) - g(q)`` by the recursive Newton-Euler algorithm.
+Trig = tuple[ca.SX, ca.SX]  # (cos q_a, sin q_a) as symbols of their own
+
+
+def newton_euler(spec: RobotSpec, p: Parameters, q_a: ca.SX, v_a: ca.SX, a_a: ca.SX, trig: Trig | None = None) -> ca.SX:
+    """``M_a(q) a - c(q, v) - g(q)`` by the recursive Newton-Euler algorithm
+    (with ``trig``, the rotations take ``cos q``, ``sin q`` from those inputs).
 
     Forward pass in base coordinates over the elementary DOFs: each frame's
     origin acceleration, angular velocity and acceleration (gravity enters as
@@ -241,7 +244,7 @@ def newton_euler(spec: RobotSpec, p: Parameters, q_a: ca.SX, v_a: ca.SX, a_a: ca
             if dof.is_rotation:
                 alpha = alpha + axis * a + ca.cross(omega, axis * v)
                 omega = omega + axis * v
-                rot = ca.mtimes(rot, rotation(dof.axis[1], q))
+                rot = ca.mtimes(rot, rotation(dof.axis[1], q, _trig(trig, k)))
             else:
                 shift = axis * q
                 accel = (accel + axis * a + 2 * ca.cross(omega, axis * v)
@@ -273,3 +276,33 @@ def newton_euler(spec: RobotSpec, p: Parameters, q_a: ca.SX, v_a: ca.SX, a_a: ca
         point = joint_origin
         tau[j] = ca.dot(axis, moment) if is_rotation else ca.dot(axis, force)
     return tau
+
+
+def _trig(trig: Trig | None, k: int) -> tuple[ca.SX, ca.SX] | None:
+    return None if trig is None else (trig[0][k], trig[1][k])
+
+
+def tool_output(spec: RobotSpec, p: Parameters, q_a: ca.SX, trig: Trig | None = None) -> ca.SX:
+    """``Gamma(q_a)`` by forward kinematics (with ``trig`` as in :func:`newton_euler`)."""
+    origin, rot = ca.SX.zeros(3, 1), ca.SX.eye(3)
+    previous_length = ca.SX.zeros(3, 1)
+    k = 0
+    for body in spec.bodies:
+        origin = origin + ca.mtimes(rot, previous_length)
+        for dof in body.joint:
+            if dof.is_rotation:
+                rot = ca.mtimes(rot, rotation(dof.axis[1], q_a[k], _trig(trig, k)))
+            else:
+                origin = origin + ca.mtimes(rot, unit(dof.axis[1])) * q_a[k]
+            k += 1
+        if body.name == spec.tool_body:
+            return outputs_of(spec, origin + ca.mtimes(rot, p.vec3("tool.offset")), rot)
+        previous_length = p.vec3(f"{body.name}.length")
+    raise ValueError(f"no tool body {spec.tool_body}")
+
+
+def outputs_of(spec: RobotSpec, position: ca.SX, rot: ca.SX) -> ca.SX:
+    """The outputs ``x y z rx ry rz`` named by the spec, from the tool pose."""
+    rpy = dict(zip(("rx", "ry", "rz"), roll_pitch_yaw(rot)))
+    coordinates = {a: position[i] for i, a in enumerate(XYZ)}
+    return ca.vertcat(*(coordinates[o] if o in coordinates else rpy[o] for o in spec.outputs))

@@ -153,6 +153,45 @@ pub struct DynamicsTerms<const N: usize, const M: usize> {
     pub m_m: SVector<f64, M>,
 }
 
+/// `cos q_a` and `sin q_a`, entry by entry: inputs of the Newton functions, so
+/// that an iteration that moves `q_a` by a tiny step can update them instead of
+/// calling the trigonometric functions again. Entries of translational DOFs
+/// are not read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trig<const N: usize> {
+    /// `cos q_a`.
+    pub cos: SVector<f64, N>,
+    /// `sin q_a`.
+    pub sin: SVector<f64, N>,
+}
+
+impl<const N: usize> Trig<N> {
+    /// Exact values at `q_a`.
+    pub fn of(q_a: &SVector<f64, N>) -> Self {
+        let mut trig = Self { cos: SVector::zeros(), sin: SVector::zeros() };
+        for (k, q) in q_a.iter().enumerate() {
+            (trig.sin[k], trig.cos[k]) = q.sin_cos();
+        }
+        trig
+    }
+
+    /// The values at `q_a - step`, from those at `q_a`: the angle-difference
+    /// formulas with `cos`, `sin` of the step to second order, exact to
+    /// rounding for steps below 1e-5 (recomputed from `q_new` above that).
+    pub fn shifted(&self, step: &SVector<f64, N>, q_new: &SVector<f64, N>) -> Self {
+        if step.amax() > 1e-5 {
+            return Self::of(q_new);
+        }
+        let half_square = step.component_mul(step) / 2.0;
+        // cos(q - d) = cos q cos d + sin q sin d,  sin(q - d) = sin q cos d - cos q sin d
+        let cos_d = half_square.map(|h| 1.0 - h);
+        Self {
+            cos: self.cos.component_mul(&cos_d) + self.sin.component_mul(step),
+            sin: self.sin.component_mul(&cos_d) - self.cos.component_mul(step),
+        }
+    }
+}
+
 /// The residuals and derivatives of one feedforward Newton iteration, where the
 /// velocities and accelerations depend on the positions with slopes `c_v`, `c_a`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -197,15 +236,17 @@ pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
         x: &State<N, M>,
         a_a: &SVector<f64, N>,
     ) -> ResidualJacobians<N, M>;
-    /// The arm residual and `Gamma(q_a) - z` in one evaluation (`c_v`, `c_a` as
-    /// in [`Model::newton_system`]; they do not change the values).
+    /// The arm residual and `Gamma(q_a) - z` in one evaluation, with `trig`
+    /// the cosines and sines of `x.q_a`.
     fn newton_residual(
         &self,
         x: &State<N, M>,
         a_a: &SVector<f64, N>,
         z: &SVector<f64, M>,
+        trig: &Trig<N>,
     ) -> (SVector<f64, N>, SVector<f64, M>);
-    /// Everything a feedforward Newton iteration needs, in one evaluation.
+    /// Everything a feedforward Newton iteration needs, in one evaluation
+    /// (`trig` as in [`Model::newton_residual`]).
     fn newton_system(
         &self,
         x: &State<N, M>,
@@ -213,6 +254,7 @@ pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
         c_v: f64,
         c_a: f64,
         z: &SVector<f64, M>,
+        trig: &Trig<N>,
     ) -> NewtonSystem<N, M>;
     /// Motor torque `u = M_m a_m - tau_m` for motor accelerations `a_m`.
     fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M>;

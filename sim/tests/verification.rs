@@ -213,3 +213,35 @@ fn a_reference_out_of_reach_has_no_rest_state() {
     let error = initial_state_at_rest(&robot, &SVector::from([5.0, 0.0]), &start_configuration()).unwrap_err();
     assert!(error.to_string().contains("within reach"), "{error}");
 }
+
+#[test]
+fn a_moving_start_under_gravity_enters_the_path_consistently() {
+    // planar5dof with gravity switched on at run time (it is a parameter)
+    let info = Planar5dof::INFO;
+    let mut p = info.nominal_parameters.to_vec();
+    p[info.parameter_index("gravity.z").unwrap()] = -9.81;
+    let robot = Planar5dof::from_parameters(&p).unwrap();
+    let path = paper_circle();
+    let map = output_map();
+    let (h, t0) = (0.0005, 0.2);
+    let at = |t: f64| -> [SVector<f64, 2>; 5] { std::array::from_fn(|k| map.outputs(&path.at(t)[k], k > 0)) };
+    let z0 = at(t0);
+    assert!(z0[1].norm() > 0.4, "the start must be moving: {}", z0[1].norm());
+    let mut ffw = Feedforward::new_moving(robot.clone(), h, 3, &z0, t0, 0.2, &start_configuration(), Options::default()).unwrap();
+    let x = *ffw.state();
+    assert!((ffw.time() - t0).abs() < 1e-12);
+    assert!((robot.output(&x.q_a) - z0[0]).amax() < 1e-11, "position");
+    // the tool velocity of the BDF solution matches Z' to discretisation accuracy
+    let velocity = robot.output_jacobian(&x.q_a) * x.v_a;
+    assert!((velocity - z0[1]).amax() < 1e-4 * z0[1].amax(), "velocity {velocity} vs {}", z0[1]);
+    // and the solver carries on along the path, through the deceleration, to rest
+    let steps = ((path.duration() - t0) / h) as usize + 40;
+    for k in 1..=steps {
+        let z = at(t0 + k as f64 * h)[0];
+        let sample = ffw.step(&z).unwrap_or_else(|e| panic!("{e}"));
+        assert!((robot.output(&sample.state.q_a) - z).amax() < 1e-11);
+    }
+    // a run-in that is not a multiple of h is refused
+    let error = Feedforward::new_moving(robot, h, 3, &z0, t0, 0.20025, &start_configuration(), Options::default()).unwrap_err();
+    assert!(error.to_string().contains("not a positive multiple"), "{error}");
+}

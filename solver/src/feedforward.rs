@@ -275,3 +275,102 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations })
     }
 }
+
+/// Why a moving start failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MovingStartError {
+    /// The run-in time is not a positive multiple of the sample time, or the
+    /// reference is not finite.
+    RunIn(String),
+    /// No rest state at the run-in's start point.
+    Rest(crate::InitialError),
+    /// The solver could not be set up.
+    Setup(SetupError),
+    /// A run-in step failed.
+    Step(StepError),
+}
+
+impl fmt::Display for MovingStartError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::RunIn(why) => write!(f, "moving start: {why}"),
+            Self::Rest(e) => write!(f, "moving start: the run-in's start point: {e}"),
+            Self::Setup(e) => write!(f, "moving start: {e}"),
+            Self::Step(e) => write!(f, "moving start: run-in {e}"),
+        }
+    }
+}
+
+impl std::error::Error for MovingStartError {}
+
+/// Run-in reference: the degree-9 polynomial from rest at `start` (derivatives
+/// 1 to 4 zero) to `z[k]`, the `k`-th derivative at the end, over `duration`.
+fn run_in_polynomial<const M: usize>(start: &SVector<f64, M>, z: &[SVector<f64, M>; 5], duration: f64) -> impl Fn(f64) -> SVector<f64, M> {
+    // p(tau) = sum_i c_i tau^i on [0, 1]; 10 conditions, one matrix for all outputs
+    let derivative_row = |tau: f64, k: usize| -> [f64; 10] {
+        std::array::from_fn(|i| {
+            if i < k {
+                0.0
+            } else {
+                let falling: f64 = (0..k).map(|j| (i - j) as f64).product();
+                falling * tau.powi((i - k) as i32)
+            }
+        })
+    };
+    let rows: Vec<[f64; 10]> = (0..5).map(|k| derivative_row(0.0, k)).chain((0..5).map(|k| derivative_row(1.0, k))).collect();
+    let a = nalgebra::DMatrix::from_fn(10, 10, |r, c| rows[r][c]);
+    let lu = a.lu();
+    let coefficients: Vec<nalgebra::DVector<f64>> = (0..M)
+        .map(|i| {
+            let b = nalgebra::DVector::from_fn(10, |r, _| match r {
+                0 => start[i],
+                1..=4 => 0.0,
+                _ => z[r - 5][i] * duration.powi((r - 5) as i32),
+            });
+            lu.solve(&b).unwrap_or_else(|| nalgebra::DVector::zeros(10))
+        })
+        .collect();
+    move |tau: f64| SVector::from_fn(|i, _| (0..10).rev().fold(0.0, |acc, c| acc * tau + coefficients[i][c]))
+}
+
+impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
+    /// A solver at `t0` on a reference that is already moving there, `z0 =
+    /// [Z, Z', Z'', Z''', Z'''']` at `t0`. With `N > M` the state of the
+    /// internal (zero) dynamics at `t0` is not fixed by the reference; here it is
+    /// the one a smooth approach leaves: the robot starts at rest `run_in`
+    /// seconds earlier (on the branch of `guess`) and follows a degree-9
+    /// polynomial that meets `Z` to its fourth derivative at `t0`. The BDF
+    /// history at `t0` is then the run-in's own. `run_in` must be a multiple of `h`.
+    #[allow(clippy::too_many_arguments)] // the set-up of one solver, each distinct
+    pub fn new_moving(
+        robot: R,
+        h: f64,
+        order: usize,
+        z0: &[SVector<f64, M>; 5],
+        t0: f64,
+        run_in: f64,
+        guess: &SVector<f64, N>,
+        options: Options,
+    ) -> Result<Self, MovingStartError> {
+        let steps = (run_in / h).round();
+        if !(run_in.is_finite() && h > 0.0 && steps >= 1.0 && (steps * h - run_in).abs() <= 1e-9 * run_in) {
+            return Err(MovingStartError::RunIn(format!("run-in {run_in} s is not a positive multiple of h = {h} s")));
+        }
+        if !z0.iter().all(|z| z.iter().all(|v| v.is_finite())) || !t0.is_finite() {
+            return Err(MovingStartError::RunIn("the reference at t0 is not finite".into()));
+        }
+        // start half a run-in's travel back along the reference's velocity
+        let start = z0[0] - z0[1] * (run_in / 2.0);
+        let reference = run_in_polynomial(&start, z0, run_in);
+        let x0 = crate::initial_state_at_rest(&robot, &start, guess).map_err(MovingStartError::Rest)?;
+        let mut ffw = Self::new(robot, h, order, x0, t0 - run_in, Options { startup: Startup::AtRest, ..options })
+            .map_err(MovingStartError::Setup)?;
+        let steps = steps as usize;
+        for k in 1..=steps {
+            let z = if k == steps { z0[0] } else { reference(k as f64 / steps as f64) };
+            ffw.step(&z).map_err(MovingStartError::Step)?;
+        }
+        ffw.t = t0;
+        Ok(ffw)
+    }
+}

@@ -24,7 +24,7 @@ mod linalg;
 mod positions;
 mod trajectory;
 
-pub use feedforward::{Feedforward, Options, Sample, SetupError, Startup, StepError};
+pub use feedforward::{Feedforward, MovingStartError, Options, Sample, SetupError, Startup, StepError};
 pub use initial::{InitialError, initial_state_at_rest};
 pub use positions::{NewtonSettings, SolveFailure};
 pub use trajectory::{Solution, TrajectoryError, solve_trajectory};

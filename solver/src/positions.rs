@@ -18,7 +18,7 @@
 //! residual evaluations per sample.
 
 use crate::linalg::Lu;
-use flexdae_model::{Model, NewtonSystem, State};
+use flexdae_model::{Model, NewtonSystem, State, Trig};
 use nalgebra::{SMatrix, SVector};
 
 /// `v = c_v q + b_v` and `a = c_a q + b_a` for the arm and `v_m = c_v q_m + b_vm`
@@ -208,6 +208,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     let mut r: SVector<f64, N>;
     let mut fresh = false;
     let mut last_step = SVector::<f64, N>::zeros();
+    let mut trig = Trig::of(&q_a);
     loop {
         if iterations == settings.max_iterations {
             return Err(SolveFailure::NotConverged { iterations, residual: last_step.amax() });
@@ -219,7 +220,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         let (x, a_a) = affine.state(&q_a, &q_m);
         let output_error;
         if cache.inverse.is_none() {
-            let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z);
+            let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z, &trig);
             if !finite(&system.r) || !finite(&system.newton_matrix) {
                 return Err(SolveFailure::NotFinite { iterations });
             }
@@ -228,7 +229,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             }
             (r, output_error, fresh, previous) = (system.r, system.output_error, true, None);
         } else {
-            (r, output_error) = robot.newton_residual(&x, &a_a, z);
+            (r, output_error) = robot.newton_residual(&x, &a_a, z, &trig);
             if !finite(&r) || !finite(&output_error) {
                 return Err(SolveFailure::NotFinite { iterations });
             }
@@ -244,6 +245,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             step *= settings.max_step / size;
         }
         q_a -= step;
+        trig = trig.shifted(&step, &q_a);
         last_step = step;
         let tolerance = settings.tolerance * q_a.amax().max(1.0);
         // a step this small needs no estimate of what is left; nor one at the
@@ -285,7 +287,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             return Err(SolveFailure::NotConverged { iterations, residual: delta.amax() });
         }
         let (x, a_a) = affine.state(&q_a, &q_m);
-        let (r, _) = robot.newton_residual(&x, &a_a, z);
+        let (r, _) = robot.newton_residual(&x, &a_a, z, &trig);
         r_k = SVector::from_fn(|j, _| r[roles.motor_dof[j]]);
     }
     let (state, a_a) = affine.state(&q_a, &q_m);

@@ -162,7 +162,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
 
         pub mod functions;
 
-        use flexdae_model::{DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo, State};
+        use flexdae_model::{DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo, State, Trig};
         use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
         /// Number of arm DOFs.
@@ -282,11 +282,13 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
                 x: &State<N, M>,
                 a_a: &SVector<f64, N>,
                 z: &SVector<f64, M>,
+                trig: &Trig<N>,
             ) -> (SVector<f64, N>, SVector<f64, M>) {
                 let (mut r, mut output_error) = (SVector::zeros(), SVector::zeros());
                 functions::newton_residual(
                     &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    vector(a_a), &[0.0], &[0.0], vector(z), &mut r.data.0, &mut output_error.data.0,
+                    vector(a_a), &[0.0], &[0.0], vector(z), vector(&trig.cos), vector(&trig.sin),
+                    &mut r.data.0, &mut output_error.data.0,
                 );
                 (r, output_error)
             }
@@ -298,6 +300,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
                 c_v: f64,
                 c_a: f64,
                 z: &SVector<f64, M>,
+                trig: &Trig<N>,
             ) -> NewtonSystem<N, M> {
                 let mut s = NewtonSystem {
                     r: SVector::zeros(),
@@ -308,7 +311,8 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
                 };
                 functions::newton_system(
                     &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    vector(a_a), &[c_v], &[c_a], vector(z), &mut s.r.data.0, &mut s.output_error.data.0,
+                    vector(a_a), &[c_v], &[c_a], vector(z), vector(&trig.cos), vector(&trig.sin),
+                    &mut s.r.data.0, &mut s.output_error.data.0,
                     &mut s.newton_matrix.data.0, &mut s.dz_dq_a.data.0, &mut s.motor_slopes.data.0,
                 );
                 s

@@ -10,7 +10,7 @@ Runtime input: the 53 parameter values (masses, centres of mass, inertias, lengt
 pub mod functions;
 use flexdae_model::{
     DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo,
-    State,
+    State, Trig,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Number of arm DOFs.
@@ -240,6 +240,7 @@ impl Model<N, M> for Planar5dof {
         x: &State<N, M>,
         a_a: &SVector<f64, N>,
         z: &SVector<f64, M>,
+        trig: &Trig<N>,
     ) -> (SVector<f64, N>, SVector<f64, M>) {
         let (mut r, mut output_error) = (SVector::zeros(), SVector::zeros());
         functions::newton_residual(
@@ -252,6 +253,8 @@ impl Model<N, M> for Planar5dof {
             &[0.0],
             &[0.0],
             vector(z),
+            vector(&trig.cos),
+            vector(&trig.sin),
             &mut r.data.0,
             &mut output_error.data.0,
         );
@@ -264,6 +267,7 @@ impl Model<N, M> for Planar5dof {
         c_v: f64,
         c_a: f64,
         z: &SVector<f64, M>,
+        trig: &Trig<N>,
     ) -> NewtonSystem<N, M> {
         let mut s = NewtonSystem {
             r: SVector::zeros(),
@@ -282,6 +286,8 @@ impl Model<N, M> for Planar5dof {
             &[c_v],
             &[c_a],
             vector(z),
+            vector(&trig.cos),
+            vector(&trig.sin),
             &mut s.r.data.0,
             &mut s.output_error.data.0,
             &mut s.newton_matrix.data.0,

@@ -10,7 +10,7 @@ Runtime input: the 51 parameter values (masses, centres of mass, inertias, lengt
 pub mod functions;
 use flexdae_model::{
     DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo,
-    State,
+    State, Trig,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Number of arm DOFs.
@@ -236,6 +236,7 @@ impl Model<N, M> for Planar5dofFj {
         x: &State<N, M>,
         a_a: &SVector<f64, N>,
         z: &SVector<f64, M>,
+        trig: &Trig<N>,
     ) -> (SVector<f64, N>, SVector<f64, M>) {
         let (mut r, mut output_error) = (SVector::zeros(), SVector::zeros());
         functions::newton_residual(
@@ -248,6 +249,8 @@ impl Model<N, M> for Planar5dofFj {
             &[0.0],
             &[0.0],
             vector(z),
+            vector(&trig.cos),
+            vector(&trig.sin),
             &mut r.data.0,
             &mut output_error.data.0,
         );
@@ -260,6 +263,7 @@ impl Model<N, M> for Planar5dofFj {
         c_v: f64,
         c_a: f64,
         z: &SVector<f64, M>,
+        trig: &Trig<N>,
     ) -> NewtonSystem<N, M> {
         let mut s = NewtonSystem {
             r: SVector::zeros(),
@@ -278,6 +282,8 @@ impl Model<N, M> for Planar5dofFj {
             &[c_v],
             &[c_a],
             vector(z),
+            vector(&trig.cos),
+            vector(&trig.sin),
             &mut s.r.data.0,
             &mut s.output_error.data.0,
             &mut s.newton_matrix.data.0,
