@@ -6,7 +6,7 @@ own generated/ stays as it is.
 
 For each R: derivation time (Python stage), emission time, emitted source size,
 release build time of the robot's crate, and the feedforward step time
-(`flexdae bench`, BDF 1, h = 0.5 ms, the first 20 steps of the circle: the
+(`flexdae bench`, BDF 1, h = 0.5 ms, the first 10 steps of the circle: the
 chains are not minimum phase, so a longer run ends when Newton gives up). The
 table goes to stdout and OUT/scaling.json.
 """
@@ -78,7 +78,7 @@ def main() -> int:
     flexdae = out / "target" / "release" / "flexdae"
     for row in rows:
         spec = work / "robot-specs" / f"chain{row['bodies']}.yaml"
-        _, text = run([str(flexdae), "bench", "--spec", str(spec), "--order", "1", "--steps", "20", "--repeats", "200"], work)
+        _, text = run([str(flexdae), "bench", "--spec", str(spec), "--order", "1", "--steps", "10", "--repeats", "400"], work)
         bench = json.loads(text)
         row["ns_per_step_median"] = bench["ns_per_step_median"]
         row["newton_iterations_mean"] = bench["newton_iterations_mean"]

@@ -4,7 +4,10 @@ R bodies of 0.5 m; each turns about one main axis, in the pattern of an
 industrial arm (z, y, y, x, y, x, then y and z alternately), and has elastic
 DOFs about the other two axes, so N = 3 R. The first six bodies' main DOFs
 are actuated (a spec has at most six outputs), the rest elastic: M = min(R, 6),
-with the outputs x y z rz ry rx in that order.
+with the outputs x y z rx ry rz in that order (the roll before the yaw: a
+roll about the last link is what the fourth motor, about x, can change). Gravity is off, so that the
+rest state is the undeflected start configuration (the cost of a step does not
+depend on it).
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-OUTPUTS = ["x", "y", "z", "rz", "ry", "rx"]
+OUTPUTS = ["x", "y", "z", "rx", "ry", "rz"]
 MAIN_AXES = ["rz", "ry", "ry", "rx", "ry", "rx"]
 
 
@@ -22,7 +25,7 @@ def chain(bodies: int) -> str:
         f"# A synthetic chain of {bodies} elastic bodies (codegen/chain_spec.py): "
         f"N = {3 * bodies}, M = {motors}.",
         f"name: chain{bodies}",
-        "gravity: [0.0, 0.0, -9.81]",
+        "gravity: [0.0, 0.0, 0.0]",
         "bodies:",
     ]
     for i in range(bodies):

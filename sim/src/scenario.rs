@@ -18,12 +18,12 @@ pub struct Scenario<const N: usize, const M: usize> {
 }
 
 /// The circle (25 mm, 0.5 m/s, 15 m/s^2) through the tool point of the
-/// configuration with the actuated DOFs at +-0.3 rad and the elastic ones at 0.
+/// configuration with the actuated DOFs at 0.3 rad and the elastic ones at 0.
 pub fn scenario<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, h: f64, steps: usize) -> Result<Scenario<N, M>, String> {
     let mut guess = SVector::<f64, N>::zeros();
     for (k, dof) in R::INFO.dofs.iter().enumerate() {
         if R::INFO.motors.contains(dof) {
-            guess[k] = if k % 2 == 0 { 0.3 } else { -0.3 };
+            guess[k] = 0.3;
         }
     }
     let axes: Vec<usize> = R::INFO.outputs.iter().filter_map(|o| ["x", "y", "z"].iter().position(|a| a == o)).collect();

@@ -259,6 +259,8 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
                 cache.inverse = None;
             }
             converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance;
+            // below the tolerance and no longer contracting: the rounding floor
+            converged |= theta >= 0.5 && size <= tolerance;
         }
         if converged && size <= settings.max_step {
             break;
