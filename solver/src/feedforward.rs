@@ -44,7 +44,7 @@ pub enum StepError {
         t: f64,
         /// Iterations spent.
         iterations: usize,
-        /// Largest scaled residual at the last iterate.
+        /// Size of the last Newton step (position units).
         residual: f64,
     },
     /// The Newton matrix is singular at time `t` (a singular configuration,

@@ -87,7 +87,8 @@ pub enum SolveFailure {
     NotConverged {
         /// Iterations spent.
         iterations: usize,
-        /// Largest scaled residual at the last iterate.
+        /// Size of the last Newton step (position units: the residual mapped
+        /// through the Newton matrix).
         residual: f64,
     },
     /// The Newton matrix is singular (e.g. the arm is stretched out).
@@ -235,7 +236,9 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             }
         }
         let f = cache.equations(roles, &r, &output_error);
-        let inverse = cache.inverse.as_ref().expect("factored above");
+        let Some(inverse) = cache.inverse.as_ref() else {
+            return Err(SolveFailure::Singular { iterations });
+        };
         let mut step = inverse * f;
         let size = step.amax();
         if !size.is_finite() {
