@@ -8,7 +8,6 @@ use flexdae_sim::experiment::{CaseResult, Experiment, Models, convergence_study,
 use flexdae_sim::pid::PidGains;
 use flexdae_sim::report::{self, Series};
 use flexdae_solver::initial_state_at_rest;
-use nalgebra::SVector;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -56,7 +55,7 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
     let mut summary = String::new();
 
     // the robot's modes and the PID design
-    let guess = SVector::<f64, N>::from_column_slice(&experiment.initial_configuration);
+    let (guess, _, _) = experiment.setup(&robot)?;
     let z0 = robot.output(&guess);
     let x0: State<N, M> = initial_state_at_rest(&robot, &z0, &guess).map_err(|e| format!("initial state: {e}"))?;
     let locked = natural_frequencies(&robot, &x0, true);

@@ -131,6 +131,32 @@ impl Experiment {
         Ok(())
     }
 
+    /// The start configuration guess, the circle through its tool point and
+    /// the output map: what every run of the experiment starts from. The error
+    /// names the field whose length does not fit the robot.
+    pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(
+        &self,
+        robot: &R,
+    ) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
+        if self.initial_configuration.len() != N {
+            return Err(format!(
+                "initial_configuration: {} values for a robot with {N} arm DOFs",
+                self.initial_configuration.len()
+            ));
+        }
+        let guess = SVector::<f64, N>::from_column_slice(&self.initial_configuration);
+        let p = &self.path;
+        let path = CirclePath::through(
+            robot.tool_pose(&guess).0,
+            Vector3::from(p.toward_centre),
+            Vector3::from(p.heading),
+            p.radius,
+            self.profile()?,
+        );
+        let map = OutputMap::<M>::new(R::INFO.outputs, &robot.output(&guess));
+        Ok((guess, path, map))
+    }
+
     /// The path angle profile.
     pub fn profile(&self) -> Result<SnapProfile, String> {
         let p = &self.path;
@@ -214,13 +240,7 @@ where
     if MJ != M || NJ != M {
         return Err(format!("the flexible-joint model must have {M} DOFs and motors, like the robot's motors (has {NJ} and {MJ})"));
     }
-    if experiment.initial_configuration.len() != N {
-        return Err(format!(
-            "initial_configuration: {} values for a robot with {N} arm DOFs",
-            experiment.initial_configuration.len()
-        ));
-    }
-    let guess = SVector::<f64, N>::from_column_slice(&experiment.initial_configuration);
+    let (guess, path, map) = experiment.setup(&models.robot)?;
     // the flexible-joint model's DOFs are the robot's actuated ones
     let motor_dofs: Vec<usize> = R::INFO
         .motors
@@ -228,17 +248,6 @@ where
         .map(|m| R::INFO.dofs.iter().position(|d| d == m).expect("motors are DOFs"))
         .collect();
     let fj_guess = SVector::<f64, NJ>::from_fn(|i, _| motor_dofs.get(i).map_or(0.0, |&k| guess[k]));
-
-    let start = models.robot.tool_pose(&guess).0;
-    let p = &experiment.path;
-    let path = CirclePath::through(
-        start,
-        Vector3::from(p.toward_centre),
-        Vector3::from(p.heading),
-        p.radius,
-        experiment.profile()?,
-    );
-    let map = OutputMap::<M>::new(R::INFO.outputs, &models.robot.output(&guess));
     let motion_end = path.duration();
     let mass_index = R::INFO
         .parameter_index(&experiment.tool_mass_parameter)
@@ -334,10 +343,7 @@ pub fn convergence_study<R: Model<N, M> + Clone, const N: usize, const M: usize>
     h: f64,
     orders: &[usize],
 ) -> Result<Vec<ConvergenceRow>, String> {
-    let guess = SVector::<f64, N>::from_column_slice(&experiment.initial_configuration);
-    let p = &experiment.path;
-    let path = CirclePath::through(robot.tool_pose(&guess).0, Vector3::from(p.toward_centre), Vector3::from(p.heading), p.radius, experiment.profile()?);
-    let map = OutputMap::<M>::new(R::INFO.outputs, &robot.output(&guess));
+    let (guess, path, map) = experiment.setup(robot)?;
     let motion_end = path.duration();
     let steps = [h, h / 2.0, h / 4.0];
     let mut settings: Vec<(usize, Hold, Startup)> = Vec::new();
