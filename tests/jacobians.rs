@@ -81,19 +81,33 @@ fn sample_checks<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed
         check("dr/da_a = M_a", &dynamic(&robot.mass_matrix(&x.q_a)), &residual_fd(robot, &x, &a_a, Arg::AA)),
     ];
     // the fused Newton system: positions move, speeds and accelerations follow
-    // with slopes c_v and c_a
+    // with slopes c_v and c_a (those of BDF1 at h = 0.48 ms)
     let (c_v, c_a) = (2083.3, 4.34e6);
     let z: SVector<f64, M> = random_vector(&mut rng, 1.0);
     let system = robot.newton_system(&x, &a_a, c_v, c_a, &z, &Trig::of(&x.q_a));
-    let along_positions = finite_difference(
-        |d| {
-            let dq: SVector<f64, N> = svec(d);
-            let y = State { q_a: x.q_a + dq, v_a: x.v_a + dq * c_v, ..x };
-            dvec(&robot.arm_residual(&y, &(a_a + dq * c_a)))
-        },
-        &DVector::zeros(N),
-    );
-    results.push(check("newton_matrix", &dynamic(&system.newton_matrix), &along_positions));
+    let along_positions = |f: &dyn Fn(&State<N, M>, &SVector<f64, N>) -> SVector<f64, N>| {
+        finite_difference(
+            |d| {
+                let dq: SVector<f64, N> = svec(d);
+                let y = State { q_a: x.q_a + dq, v_a: x.v_a + dq * c_v, ..x };
+                dvec(&f(&y, &(a_a + dq * c_a)))
+            },
+            &DVector::zeros(N),
+        )
+    };
+    // the iteration matrix is c_a M_a + c_v D + K - dg/dq_a: Kane's M_a and
+    // the slope of the spring-damper and gravity forces
+    let spring_slope = along_positions(&|y, _| -robot.spring_forces(y).0 - robot.gravity(&y.q_a));
+    let iteration_matrix = dynamic(&(robot.mass_matrix(&x.q_a) * c_a)) + spring_slope;
+    results.push(check("newton_matrix = c_a M_a + c_v D + K - dg/dq_a", &dynamic(&system.newton_matrix), &iteration_matrix));
+    // ... and close to the exact derivative of the residual along the
+    // positions: the neglected motion terms set the contraction factor of the
+    // simplified Newton iteration (about 1e-3 at these speeds, 2 rad/s)
+    let exact = along_positions(&|y, a| robot.arm_residual(y, a));
+    let neglected = relative_error(&dynamic(&system.newton_matrix), &exact, 1e-300);
+    if neglected > 1e-2 {
+        results.push(Err(format!("newton_matrix: {neglected:.3e} from the exact derivative (> 1e-2)")));
+    }
     let along_motors = finite_difference(
         |d| {
             let dq: SVector<f64, M> = svec(d);

@@ -60,11 +60,18 @@ def build(d: Derivation) -> list[ModelFunction]:
     rhs_a = d.coriolis + d.gravity + d.tau_a
 
     # The Newton system of a feedforward step: velocities and accelerations are
-    # affine in the positions with slopes c_v and c_a, so the iteration matrix is
-    # dr/dq_a + c_v dr/dv_a + c_a M_a; each actuated row's slope in its motor
-    # position is dr/dq_m + c_v dr/dv_m. cos q_a and sin q_a are inputs of their
-    # own: the solver computes them once per step and updates them as the
-    # iteration moves q_a (d sin/dq = cos, d cos/dq = -sin below).
+    # affine in the positions with slopes c_v and c_a. The iteration matrix is
+    # c_a M_a + c_v D + K - dg/dq_a, with D and K the derivatives of the
+    # spring-damper forces: the exact dr/dq_a + c_v dr/dv_a + c_a M_a at rest
+    # (v_a = a_a = 0, so the static solve is a full Newton iteration), less the
+    # motion-dependent terms d(M_a a_a - c)/dq_a and dc/dv_a, which are O(h |v_a|)
+    # and O(h^2 |a_a|) relative to c_a M_a (1e-3 at 0.5 ms for arm speeds of
+    # 2 rad/s). A simplified Newton iteration converges with it all the same, at a
+    # fraction of the cost (the exact dr/dq_a of an 18-DOF chain is 70k
+    # operations). Each actuated row's slope in its motor position is
+    # dr/dq_m + c_v dr/dv_m. cos q_a and sin q_a are inputs of their own: the
+    # solver computes them once per step and updates them as the iteration moves
+    # q_a (d sin/dq = cos, d cos/dq = -sin below).
     c_v, c_a, z = ca.SX.sym("c_v"), ca.SX.sym("c_a"), ca.SX.sym("z", d.output.numel())
     n = d.q_a.numel()
     cos_q, sin_q = ca.SX.sym("cos_q", n), ca.SX.sym("sin_q", n)
@@ -77,7 +84,12 @@ def build(d: Derivation) -> list[ModelFunction]:
         return (ca.jacobian(expr, d.q_a) + ca.mtimes(ca.jacobian(expr, sin_q), ca.diag(cos_q))
                 - ca.mtimes(ca.jacobian(expr, cos_q), ca.diag(sin_q)))
 
-    newton_matrix = d_dq(residual_t) + c_v * ca.jacobian(residual_t, d.v_a) + c_a * ca.jacobian(residual_t, d.a_a)
+    spring_stiffness = -ca.jacobian(d.tau_a, d.q_a)
+    spring_damping = -ca.jacobian(d.tau_a, d.v_a)
+    at_rest = ca.SX.zeros(n)
+    minus_gravity_t = kane.newton_euler(d.spec, d.p, d.q_a, at_rest, at_rest, trig)
+    newton_matrix = (c_a * ca.jacobian(residual_t, d.a_a) + c_v * spring_damping + spring_stiffness
+                     + d_dq(minus_gravity_t))
     motor_slopes = ca.vertcat(*(
         ca.jacobian(residual_t[k], d.q_m[j]) + c_v * ca.jacobian(residual_t[k], d.v_m[j])
         for j, k in enumerate(motor_rows(d))
@@ -93,7 +105,9 @@ def build(d: Derivation) -> list[ModelFunction]:
         fn("newton_system", newton_inputs, newton_names,
            [residual_t, output_error, newton_matrix, d_dq(output_t), motor_slopes],
            ["r", "output_error", "newton_matrix", "dz_dq_a", "motor_slopes"],
-           "Residuals and derivatives of a feedforward step: `dr/dq_a + c_v dr/dv_a + c_a M_a`, "
+           "Residuals and derivatives of a feedforward step: the iteration matrix "
+           "`c_a M_a + c_v D + K - dg/dq_a` (`D`, `K`: spring-damper derivatives; the exact "
+           "`dr/dq_a + c_v dr/dv_a + c_a M_a` at rest, less its motion-dependent terms), "
            "`dGamma/dq_a`, and each actuated row's slope `dr_k/dq_m,j + c_v dr_k/dv_m,j` in "
            "its motor position."),
         fn("mass_matrix", [d.q_a], ["q_a"], [d.mass_matrix], ["m_a"],

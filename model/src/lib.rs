@@ -200,7 +200,11 @@ pub struct NewtonSystem<const N: usize, const M: usize> {
     pub r: SVector<f64, N>,
     /// `Gamma(q_a) - z`.
     pub output_error: SVector<f64, M>,
-    /// `dr/dq_a + c_v dr/dv_a + c_a M_a`.
+    /// The iteration matrix `c_a M_a + c_v D + K - dg/dq_a`, with `D` and `K`
+    /// the derivatives of the spring-damper forces in `v_a` and `q_a`: the
+    /// exact `dr/dq_a + c_v dr/dv_a + c_a M_a` at rest, less its
+    /// motion-dependent terms `d(M_a a_a - c)/dq_a` and `dc/dv_a` (relative size
+    /// `O(h |v_a| + h^2 |a_a|)`).
     pub newton_matrix: SMatrix<f64, N, N>,
     /// `dGamma/dq_a`.
     pub dz_dq_a: SMatrix<f64, M, N>,
