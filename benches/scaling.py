@@ -6,9 +6,10 @@ own generated/ stays as it is.
 
 For each R: derivation time (Python stage), emission time, emitted source size,
 release build time of the robot's crate, and the feedforward step time
-(`flexdae bench`, BDF 1, h = 0.5 ms, the first 10 steps of the circle: the
-chains are not minimum phase, so a longer run ends when Newton gives up). The
-table goes to stdout and OUT/scaling.json.
+(`flexdae bench`, BDF 1, h = 0.5 ms) over the whole circle (800 steps), or,
+for a chain that is not minimum phase (its internal motion diverges with the
+tool on the path, so Newton gives up), over its first 10 steps; the table says
+which. The table goes to stdout and OUT/scaling.json.
 """
 
 from __future__ import annotations
@@ -25,11 +26,15 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def run(cmd: list[str], cwd: Path, env: dict | None = None) -> tuple[float, str]:
+def run(cmd: list[str], cwd: Path, env: dict | None = None, check: bool = True) -> tuple[float, str | None]:
+    """Wall time and standard output of ``cmd``; None for the output of a
+    failed command when not ``check``."""
     start = time.perf_counter()
     done = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
     elapsed = time.perf_counter() - start
     if done.returncode != 0:
+        if not check:
+            return elapsed, None
         raise SystemExit(f"{' '.join(cmd)} failed:\n{done.stdout}\n{done.stderr}")
     return elapsed, done.stdout
 
@@ -78,17 +83,25 @@ def main() -> int:
     flexdae = out / "target" / "release" / "flexdae"
     for row in rows:
         spec = work / "robot-specs" / f"chain{row['bodies']}.yaml"
-        _, text = run([str(flexdae), "bench", "--spec", str(spec), "--order", "1", "--steps", "10", "--repeats", "400"], work)
+        for steps, repeats in ((800, 20), (10, 400)):
+            _, text = run([str(flexdae), "bench", "--spec", str(spec), "--order", "1", "--steps", str(steps),
+                           "--repeats", str(repeats)], work, check=False)
+            if text is not None:
+                break
+        if text is None:
+            raise SystemExit(f"chain{row['bodies']}: no feedforward even over 10 steps")
         bench = json.loads(text)
+        row["steps"] = steps
         row["ns_per_step_median"] = bench["ns_per_step_median"]
         row["newton_iterations_mean"] = bench["newton_iterations_mean"]
     (out / "scaling.json").write_text(json.dumps(rows, indent=2) + "\n")
-    print("| R | N | M | derive [s] | emit [s] | source [MB] | build [s] | residual ops | system ops | step [ns] | iterations |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| R | N | M | derive [s] | emit [s] | source [MB] | build [s] | residual ops | system ops | steps | step [ns] | iterations |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         print(f"| {row['bodies']} | {row['n']} | {row['m']} | {row['derive_s']:.1f} | {row['emit_s']:.1f} | "
               f"{row['source_bytes'] / 1e6:.2f} | {row['crate_build_release_s']:.1f} | {row['newton_residual_instructions']} | "
-              f"{row['newton_system_instructions']} | {row['ns_per_step_median']:.0f} | {row['newton_iterations_mean']:.2f} |")
+              f"{row['newton_system_instructions']} | {row['steps']} | {row['ns_per_step_median']:.0f} | "
+              f"{row['newton_iterations_mean']:.2f} |")
     return 0
 
 

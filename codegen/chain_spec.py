@@ -1,13 +1,22 @@
 """Write the spec of a synthetic elastic chain: ``python chain_spec.py R OUT.yaml``.
 
-R bodies of 0.5 m; each turns about one main axis, in the pattern of an
-industrial arm (z, y, y, x, y, x, then y and z alternately), and has elastic
-DOFs about the other two axes, so N = 3 R. The first six bodies' main DOFs
-are actuated (a spec has at most six outputs), the rest elastic: M = min(R, 6),
-with the outputs x y z rx ry rz in that order (the roll before the yaw: a
-roll about the last link is what the fourth motor, about x, can change). Gravity is off, so that the
-rest state is the undeflected start configuration (the cost of a step does not
-depend on it).
+R bodies of 0.5 m; each turns about one main axis and has elastic DOFs about
+the other two (the joint lists rx, ry, rz in that order, the main one among
+them), so N = 3 R. The first six bodies' main DOFs are actuated (a spec has at
+most six outputs), the rest elastic: M = min(R, 6), with the outputs
+x y z rx ry rz in that order. Gravity is off, so that the rest state is the
+undeflected start configuration (the cost of a step does not depend on it).
+
+The main axes are z, z, y, z, y, x, then y and z alternately. With the
+masses and stiffnesses below, R = 6 (N = 18) is minimum phase near the
+benchmark's start configuration (all motors at 0.3 rad): the zero dynamics,
+linearised there (tool pose held, motor torques free), have their slowest
+eigenvalue at -0.63 1/s. That was the best of all 729 choices of main axes;
+an industrial-arm order (z, y, y, x, y, x) puts the elastic base pitch and
+the sideways bending of the upper arm and forearm beside actuated axes of
+their own plane, and its zero dynamics grow like e^(9000 t): no causal
+feedforward exists for it. R = 2 is minimum phase too (-1.45 1/s); R = 4 is
+not (+1400 1/s), nor, likely, R = 8 and 10.
 """
 
 from __future__ import annotations
@@ -16,7 +25,13 @@ import sys
 from pathlib import Path
 
 OUTPUTS = ["x", "y", "z", "rx", "ry", "rz"]
-MAIN_AXES = ["rz", "ry", "ry", "rx", "ry", "rx"]
+MAIN_AXES = ["rz", "rz", "ry", "rz", "ry", "rx"]
+
+
+def main_axis(body: int) -> str:
+    if body < len(MAIN_AXES):
+        return MAIN_AXES[body]
+    return "ry" if body % 2 == 0 else "rz"
 
 
 def chain(bodies: int) -> str:
@@ -29,8 +44,6 @@ def chain(bodies: int) -> str:
         "bodies:",
     ]
     for i in range(bodies):
-        main = MAIN_AXES[i] if i < len(MAIN_AXES) else ("ry" if i % 2 == 0 else "rz")
-        others = [a for a in ("rx", "ry", "rz") if a != main]
         mass = 40.0 / (1 + 0.3 * i)
         lines += [
             f"  - name: b{i + 1}",
@@ -40,12 +53,13 @@ def chain(bodies: int) -> str:
             "    length: [0.5, 0.0, 0.0]",
             "    joint:",
         ]
-        if i < motors:
-            lines.append(f"      - {{axis: {main}, kind: actuated, stiffness: 2.0e5, damping: 60.0, motor: {{inertia: 20.0}}}}")
-        else:
-            lines.append(f"      - {{axis: {main}, kind: elastic, stiffness: 2.0e5, damping: 60.0}}")
-        for axis in others:
-            lines.append(f"      - {{axis: {axis}, kind: elastic, stiffness: 5.0e5, damping: 80.0}}")
+        for axis in ("rx", "ry", "rz"):
+            if axis != main_axis(i):
+                lines.append(f"      - {{axis: {axis}, kind: elastic, stiffness: 5.0e5, damping: 80.0}}")
+            elif i < motors:
+                lines.append(f"      - {{axis: {axis}, kind: actuated, stiffness: 2.0e5, damping: 60.0, motor: {{inertia: 20.0}}}}")
+            else:
+                lines.append(f"      - {{axis: {axis}, kind: elastic, stiffness: 2.0e5, damping: 60.0}}")
     lines += ["tool:", f"  body: b{bodies}", f"  outputs: [{', '.join(OUTPUTS[:motors])}]", ""]
     return "\n".join(lines)
 

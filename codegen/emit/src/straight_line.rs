@@ -3,10 +3,20 @@
 //! Each CasADi work slot becomes one local variable, declared once at the top
 //! and assigned by the instructions (the optimiser turns it into SSA form).
 //! One `let` per instruction would nest a debug-info scope per instruction,
-//! which overflows LLVM's stack on large models. Outputs are column-major `[[f64; rows]; cols]` arrays, the layout of
-//! nalgebra's `ArrayStorage`, written in full (structural zeros included).
+//! which overflows LLVM's stack on large models. Outputs are column-major
+//! `[[f64; rows]; cols]` arrays, the layout of nalgebra's `ArrayStorage`,
+//! written in full (structural zeros included).
+//!
+//! A function of more than [`PART_SIZE`] instructions is cut into parts of
+//! that many, each its own `#[inline(never)]` function: the optimiser's time
+//! grows faster than linearly with the size of one function (an 18-DOF
+//! chain's 30k-instruction Newton system alone took minutes), and a part
+//! bounds it. A value that a later part reads is stored in a work array on
+//! the caller's stack (`[f64; work_size]`, indexed by its CasADi work slot)
+//! when it is computed, and read from there.
 
 use crate::ir::{Function, Instruction};
+use std::collections::HashSet;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
@@ -16,42 +26,58 @@ pub fn float_literal(value: f64) -> TokenStream {
     if value.is_sign_negative() { quote!(-#lit) } else { quote!(#lit) }
 }
 
-/// A value read from a work slot: a binding, or a constant inlined at its use.
+/// Instructions per function part (see the module documentation).
+pub const PART_SIZE: usize = 3000;
+
+/// A value read from a work slot: a local of the current part, a value an
+/// earlier part stored in the work array, or a constant inlined at its use.
 #[derive(Clone)]
 enum Operand {
-    Binding(TokenStream),
+    Local(TokenStream),
+    Stored(usize),
     Const(f64),
 }
 
 impl Operand {
+    fn place(&self) -> Option<TokenStream> {
+        match self {
+            Self::Local(t) => Some(t.clone()),
+            Self::Stored(w) => {
+                let w = Literal::usize_unsuffixed(*w);
+                Some(quote!(work[#w]))
+            }
+            Self::Const(_) => None,
+        }
+    }
+
     /// As an operand of an arithmetic operator: negative constants in parentheses.
     fn arithmetic(&self) -> TokenStream {
         match self {
-            Self::Binding(t) => t.clone(),
             Self::Const(v) if v.is_sign_negative() => {
                 let lit = float_literal(*v);
                 quote!((#lit))
             }
             Self::Const(v) => float_literal(*v),
+            _ => self.place().unwrap_or_default(),
         }
     }
 
     /// As the receiver of a method call: constants typed and in parentheses.
     fn receiver(&self) -> TokenStream {
         match self {
-            Self::Binding(t) => t.clone(),
             Self::Const(v) => {
                 let lit = Literal::f64_suffixed(*v);
                 quote!((#lit))
             }
+            _ => self.place().unwrap_or_default(),
         }
     }
 
     /// As a whole right-hand side.
     fn value(&self) -> TokenStream {
         match self {
-            Self::Binding(t) => t.clone(),
             Self::Const(v) => float_literal(*v),
+            _ => self.place().unwrap_or_default(),
         }
     }
 }
@@ -111,22 +137,73 @@ fn compound(op: &str, rhs: &Operand) -> Option<TokenStream> {
     })
 }
 
-/// The Rust function for `f`, with `p` (the parameter vector) as first input.
-pub fn emit(f: &Function) -> Result<TokenStream, String> {
-    let instructions = f.decode()?;
-    let used_inputs: Vec<bool> = (0..f.inputs.len())
-        .map(|i| instructions.iter().any(|ins| matches!(ins, Instruction::Input { input, .. } if *input == i)))
-        .collect();
+/// Work slots read and written by one instruction.
+fn slots(ins: &Instruction) -> (Vec<usize>, Option<usize>) {
+    match ins {
+        Instruction::Input { w, .. } | Instruction::Const { w, .. } => (vec![], Some(*w)),
+        Instruction::Output { w, .. } => (vec![*w], None),
+        Instruction::Unary { w, a, .. } => (vec![*a], Some(*w)),
+        Instruction::Binary { w, a, b, .. } => (vec![*a, *b], Some(*w)),
+    }
+}
 
-    let mut slot: Vec<Option<Operand>> = vec![None; f.work_size];
+/// The instructions (by index) whose value a later part reads.
+fn read_by_later_parts(instructions: &[Instruction]) -> HashSet<usize> {
+    let mut definition: Vec<Option<usize>> = Vec::new();
+    let mut crossing = HashSet::new();
+    for (i, ins) in instructions.iter().enumerate() {
+        let (reads, write) = slots(ins);
+        for w in reads {
+            if let Some(Some(d)) = definition.get(w)
+                && d / PART_SIZE < i / PART_SIZE
+                && !matches!(instructions[*d], Instruction::Const { .. })
+            {
+                crossing.insert(*d);
+            }
+        }
+        if let Some(w) = write {
+            if definition.len() <= w {
+                definition.resize(w + 1, None);
+            }
+            definition[w] = Some(i);
+        }
+    }
+    crossing
+}
+
+/// The code of one part: its declarations and statements, which inputs it
+/// reads, which outputs it writes, and whether it uses the work array.
+struct Part {
+    declarations: Vec<TokenStream>,
+    body: Vec<TokenStream>,
+    used_inputs: Vec<bool>,
+    used_outputs: Vec<bool>,
+    uses_work: bool,
+}
+
+/// Straight-line code for `instructions` (starting at index `first` of the
+/// function); `slot` carries the work slots' values from part to part.
+fn part(
+    f: &Function,
+    instructions: &[Instruction],
+    first: usize,
+    slot: &mut [Option<Operand>],
+    crossing: &HashSet<usize>,
+) -> Result<Part, String> {
     let mut assignments = vec![0usize; f.work_size];
+    let mut used_inputs = vec![false; f.inputs.len()];
+    let mut used_outputs = vec![false; f.outputs.len()];
+    let mut uses_work = false;
     let mut body = Vec::with_capacity(instructions.len());
-    let read = |slot: &[Option<Operand>], w: usize| {
-        slot[w].clone().ok_or_else(|| format!("{}: work slot {w} read before written", f.name))
+    let read = |slot: &[Option<Operand>], w: usize, uses_work: &mut bool| {
+        let operand = slot[w].clone().ok_or_else(|| format!("{}: work slot {w} read before written", f.name))?;
+        *uses_work |= matches!(operand, Operand::Stored(_));
+        Ok::<_, String>(operand)
     };
-    for ins in &instructions {
+    for (k, ins) in instructions.iter().enumerate() {
         let (w, value) = match ins {
             Instruction::Input { w, input, element } => {
+                used_inputs[*input] = true;
                 let name = format_ident!("{}", f.inputs[*input].name);
                 let e = Literal::usize_unsuffixed(*element);
                 (*w, quote!(#name[#e]))
@@ -136,56 +213,103 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
                 continue;
             }
             Instruction::Output { output, nonzero, w } => {
+                used_outputs[*output] = true;
                 let o = &f.outputs[*output];
                 let [row, col] = o.nonzeros[*nonzero];
                 let name = format_ident!("{}", o.name);
                 let (r, c) = (Literal::usize_unsuffixed(row), Literal::usize_unsuffixed(col));
-                let v = read(&slot, *w)?.value();
+                let v = read(slot, *w, &mut uses_work)?.value();
                 body.push(quote!(#name[#c][#r] = #v;));
                 continue;
             }
-            Instruction::Unary { op, w, a } => (*w, unary(op, &read(&slot, *a)?)?),
+            Instruction::Unary { op, w, a } => (*w, unary(op, &read(slot, *a, &mut uses_work)?)?),
             Instruction::Binary { op, w, a, b } => {
-                let (lhs, rhs) = (read(&slot, *a)?, read(&slot, *b)?);
-                // `w := w op x` as `w op= x`; IEEE addition and multiplication
-                // commute exactly, so `w := x + w` is `w += x` too.
-                let in_place = if a == w && matches!(lhs, Operand::Binding(_)) {
+                let (lhs, rhs) = (read(slot, *a, &mut uses_work)?, read(slot, *b, &mut uses_work)?);
+                // `w := w op x` as `w op= x` on a local of this part; IEEE
+                // addition and multiplication commute exactly, so `w := x + w`
+                // is `w += x` too.
+                let in_place = if a == w && matches!(lhs, Operand::Local(_)) {
                     compound(op, &rhs)
-                } else if b == w && a != w && matches!(rhs, Operand::Binding(_)) && (op == "add" || op == "mul") {
+                } else if b == w && a != w && matches!(rhs, Operand::Local(_)) && (op == "add" || op == "mul") {
                     compound(op, &lhs)
                 } else {
                     None
                 };
-                if let Some(assign) = in_place {
-                    let id = format_ident!("w{}", w);
-                    body.push(quote!(#id #assign;));
-                    assignments[*w] += 1;
-                    continue;
+                match in_place {
+                    Some(assign) => {
+                        let id = format_ident!("w{}", w);
+                        body.push(quote!(#id #assign;));
+                        (*w, TokenStream::new())
+                    }
+                    None => (*w, binary(op, &lhs, &rhs)?),
                 }
-                (*w, binary(op, &lhs, &rhs)?)
             }
         };
         let id = format_ident!("w{}", w);
-        body.push(quote!(#id = #value;));
-        slot[w] = Some(Operand::Binding(quote!(#id)));
+        if !value.is_empty() {
+            body.push(quote!(#id = #value;));
+        }
+        slot[w] = Some(Operand::Local(quote!(#id)));
         assignments[w] += 1;
+        if crossing.contains(&(first + k)) {
+            let index = Literal::usize_unsuffixed(w);
+            body.push(quote!(work[#index] = #id;));
+            uses_work = true;
+        }
     }
-    let declarations = assignments.iter().enumerate().filter(|(_, n)| **n > 0).map(|(w, n)| {
-        let id = format_ident!("w{}", w);
-        if *n > 1 { quote!(let mut #id: f64;) } else { quote!(let #id: f64;) }
-    });
+    let declarations = assignments
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| **n > 0)
+        .map(|(w, n)| {
+            let id = format_ident!("w{}", w);
+            if *n > 1 { quote!(let mut #id: f64;) } else { quote!(let #id: f64;) }
+        })
+        .collect();
+    Ok(Part { declarations, body, used_inputs, used_outputs, uses_work })
+}
+
+/// The Rust function for `f`, with `p` (the parameter vector) as first input.
+pub fn emit(f: &Function) -> Result<TokenStream, String> {
+    let instructions = f.decode()?;
+    let crossing = read_by_later_parts(&instructions);
+    let mut slot: Vec<Option<Operand>> = vec![None; f.work_size];
+    let mut parts = Vec::new();
+    for (index, chunk) in instructions.chunks(PART_SIZE).enumerate() {
+        let first = index * PART_SIZE;
+        parts.push(part(f, chunk, first, &mut slot, &crossing)?);
+        // what the next part may read of this one's locals is in the work array
+        for (w, s) in slot.iter_mut().enumerate() {
+            if matches!(s, Some(Operand::Local(_))) {
+                *s = Some(Operand::Stored(w));
+            }
+        }
+    }
 
     let name = format_ident!("{}", f.name);
-    let inputs = f.inputs.iter().zip(&used_inputs).map(|(i, used)| {
-        let n = if *used { format_ident!("{}", i.name) } else { format_ident!("_{}", i.name) };
-        let size = Literal::usize_unsuffixed(i.size);
-        quote!(#n: &[f64; #size])
-    });
-    let outputs = f.outputs.iter().map(|o| {
-        let n = format_ident!("{}", o.name);
-        let (r, c) = (Literal::usize_unsuffixed(o.rows), Literal::usize_unsuffixed(o.cols));
-        quote!(#n: &mut [[f64; #r]; #c])
-    });
+    let input_params = |used: &[bool]| -> Vec<TokenStream> {
+        f.inputs
+            .iter()
+            .zip(used)
+            .map(|(i, used)| {
+                let n = if *used { format_ident!("{}", i.name) } else { format_ident!("_{}", i.name) };
+                let size = Literal::usize_unsuffixed(i.size);
+                quote!(#n: &[f64; #size])
+            })
+            .collect()
+    };
+    let output_params = |used: &[bool]| -> Vec<TokenStream> {
+        f.outputs
+            .iter()
+            .zip(used)
+            .map(|(o, used)| {
+                let n = if *used { format_ident!("{}", o.name) } else { format_ident!("_{}", o.name) };
+                let (r, c) = (Literal::usize_unsuffixed(o.rows), Literal::usize_unsuffixed(o.cols));
+                quote!(#n: &mut [[f64; #r]; #c])
+            })
+            .collect()
+    };
+    let outputs = output_params(&vec![true; f.outputs.len()]);
     let zeroing = f.outputs.iter().filter(|o| o.nonzeros.len() < o.rows * o.cols).map(|o| {
         let n = format_ident!("{}", o.name);
         let (r, c) = (Literal::usize_unsuffixed(o.rows), Literal::usize_unsuffixed(o.cols));
@@ -196,15 +320,54 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
         .outputs
         .iter()
         .map(|o| format!(" `{}`: {}x{}, {} structural non-zeros.", o.name, o.rows, o.cols, o.nonzeros.len()));
+    if let [only] = parts.as_slice() {
+        let inputs = input_params(&only.used_inputs);
+        let (declarations, body) = (&only.declarations, &only.body);
+        return Ok(quote! {
+            #[doc = #doc]
+            #[doc = ""]
+            #(#[doc = #shape_doc])*
+            #[inline]
+            pub fn #name(#(#inputs,)* #(#outputs,)*) {
+                #(#declarations)*
+                #(#zeroing)*
+                #(#body)*
+            }
+        });
+    }
+    let all_inputs = input_params(&vec![true; f.inputs.len()]);
+    let work_size = Literal::usize_unsuffixed(f.work_size);
+    let input_names: Vec<_> = f.inputs.iter().map(|i| format_ident!("{}", i.name)).collect();
+    let output_names: Vec<_> = f.outputs.iter().map(|o| format_ident!("{}", o.name)).collect();
+    let mut part_fns = Vec::new();
+    let mut calls = Vec::new();
+    for (k, part) in parts.iter().enumerate() {
+        let part_name = format_ident!("{}_part{}", f.name, k);
+        let inputs = input_params(&part.used_inputs);
+        let part_outputs = output_params(&part.used_outputs);
+        let work = if part.uses_work { format_ident!("work") } else { format_ident!("_work") };
+        let (declarations, body) = (&part.declarations, &part.body);
+        let part_doc = format!(" Part {} of [`{}`].", k + 1, f.name);
+        part_fns.push(quote! {
+            #[doc = #part_doc]
+            #[inline(never)]
+            fn #part_name(#(#inputs,)* #work: &mut [f64; #work_size], #(#part_outputs,)*) {
+                #(#declarations)*
+                #(#body)*
+            }
+        });
+        calls.push(quote!(#part_name(#(#input_names,)* &mut work, #(#output_names,)*);));
+    }
     Ok(quote! {
         #[doc = #doc]
         #[doc = ""]
         #(#[doc = #shape_doc])*
         #[inline]
-        pub fn #name(#(#inputs,)* #(#outputs,)*) {
-            #(#declarations)*
+        pub fn #name(#(#all_inputs,)* #(#outputs,)*) {
+            let mut work = [0.0; #work_size];
             #(#zeroing)*
-            #(#body)*
+            #(#calls)*
         }
+        #(#part_fns)*
     })
 }
