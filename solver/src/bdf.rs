@@ -3,34 +3,34 @@
 /// Highest BDF order supported (BDF is zero-stable up to order 6).
 pub const MAX_ORDER: usize = 6;
 
-/// `alpha[j]` of the order-`k` BDF `sum_j alpha[j] y_{n+1-j} = h y'_{n+1}`.
+/// `alpha[j]` of the order-`k` BDF `sum_j alpha[j] y_{n+1-j} = h y'_{n+1}`
+/// (all zero for an order outside 1..=6). A table lookup: the step calls it.
 pub fn coefficients(order: usize) -> [f64; MAX_ORDER + 1] {
-    let mut a = [0.0; MAX_ORDER + 1];
-    let c: &[f64] = match order {
-        1 => &[1.0, -1.0],
-        2 => &[3.0 / 2.0, -2.0, 1.0 / 2.0],
-        3 => &[11.0 / 6.0, -3.0, 3.0 / 2.0, -1.0 / 3.0],
-        4 => &[25.0 / 12.0, -4.0, 3.0, -4.0 / 3.0, 1.0 / 4.0],
-        5 => &[137.0 / 60.0, -5.0, 5.0, -10.0 / 3.0, 5.0 / 4.0, -1.0 / 5.0],
-        6 => &[147.0 / 60.0, -6.0, 15.0 / 2.0, -20.0 / 3.0, 15.0 / 4.0, -6.0 / 5.0, 1.0 / 6.0],
-        _ => &[],
-    };
-    a[..c.len()].copy_from_slice(c);
-    a
+    match order {
+        1 => [1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        2 => [3.0 / 2.0, -2.0, 1.0 / 2.0, 0.0, 0.0, 0.0, 0.0],
+        3 => [11.0 / 6.0, -3.0, 3.0 / 2.0, -1.0 / 3.0, 0.0, 0.0, 0.0],
+        4 => [25.0 / 12.0, -4.0, 3.0, -4.0 / 3.0, 1.0 / 4.0, 0.0, 0.0],
+        5 => [137.0 / 60.0, -5.0, 5.0, -10.0 / 3.0, 5.0 / 4.0, -1.0 / 5.0, 0.0],
+        6 => [147.0 / 60.0, -6.0, 15.0 / 2.0, -20.0 / 3.0, 15.0 / 4.0, -6.0 / 5.0, 1.0 / 6.0],
+        _ => [0.0; MAX_ORDER + 1],
+    }
 }
 
 /// Weights `w[j]` of the degree-`p` polynomial through `y_n, y_{n-1}, .., y_{n-p}`
-/// evaluated at `t_{n+1}`: `y_{n+1} ~ sum_j w[j] y_{n-j}`.
+/// evaluated at `t_{n+1}`: `y_{n+1} ~ sum_j w[j] y_{n-j}`, `w[j] = (-1)^j C(p+1, j+1)`
+/// (degrees above 6 are taken as 6). A table lookup: the step calls it.
 pub fn extrapolation(degree: usize) -> [f64; MAX_ORDER + 1] {
-    let mut w = [0.0; MAX_ORDER + 1];
-    // w[j] = (-1)^j C(p+1, j+1)
-    let p = degree.min(MAX_ORDER);
-    let mut binomial = (p + 1) as f64; // C(p+1, 1)
-    for (j, weight) in w.iter_mut().enumerate().take(p + 1) {
-        *weight = if j % 2 == 0 { binomial } else { -binomial };
-        binomial *= (p + 1 - (j + 1)) as f64 / (j + 2) as f64;
-    }
-    w
+    const WEIGHTS: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = [
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [2.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0, -3.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        [4.0, -6.0, 4.0, -1.0, 0.0, 0.0, 0.0],
+        [5.0, -10.0, 10.0, -5.0, 1.0, 0.0, 0.0],
+        [6.0, -15.0, 20.0, -15.0, 6.0, -1.0, 0.0],
+        [7.0, -21.0, 35.0, -35.0, 21.0, -7.0, 1.0],
+    ];
+    WEIGHTS[degree.min(MAX_ORDER)]
 }
 
 #[cfg(test)]
