@@ -10,8 +10,8 @@
 //! A function of more than [`PART_SIZE`] instructions is cut into parts of
 //! that many, each its own `#[inline(never)]` function: the optimiser's time
 //! grows faster than linearly with the size of one function (an 18-DOF
-//! chain's 30k-instruction Newton system alone took minutes), and a part
-//! bounds it. A value that a later part reads is stored in a work array on
+//! chain's crate, functions of up to 89k instructions, built in 329 s whole
+//! and in 49 s in parts), and a part bounds it. A value that a later part reads is stored in a work array on
 //! the caller's stack (`[f64; work_size]`, indexed by its CasADi work slot)
 //! when it is computed, and read from there.
 
