@@ -148,23 +148,20 @@ fn slots(ins: &Instruction) -> (Vec<usize>, Option<usize>) {
 }
 
 /// The instructions (by index) whose value a later part reads.
-fn read_by_later_parts(instructions: &[Instruction]) -> HashSet<usize> {
-    let mut definition: Vec<Option<usize>> = Vec::new();
+fn read_by_later_parts(instructions: &[Instruction], work_size: usize) -> HashSet<usize> {
+    let mut definition: Vec<Option<usize>> = vec![None; work_size];
     let mut crossing = HashSet::new();
     for (i, ins) in instructions.iter().enumerate() {
         let (reads, write) = slots(ins);
         for w in reads {
-            if let Some(Some(d)) = definition.get(w)
+            if let Some(d) = definition[w]
                 && d / PART_SIZE < i / PART_SIZE
-                && !matches!(instructions[*d], Instruction::Const { .. })
+                && !matches!(instructions[d], Instruction::Const { .. })
             {
-                crossing.insert(*d);
+                crossing.insert(d);
             }
         }
         if let Some(w) = write {
-            if definition.len() <= w {
-                definition.resize(w + 1, None);
-            }
             definition[w] = Some(i);
         }
     }
@@ -272,7 +269,7 @@ fn part(
 /// The Rust function for `f`, with `p` (the parameter vector) as first input.
 pub fn emit(f: &Function) -> Result<TokenStream, String> {
     let instructions = f.decode()?;
-    let crossing = read_by_later_parts(&instructions);
+    let crossing = read_by_later_parts(&instructions, f.work_size);
     let mut slot: Vec<Option<Operand>> = vec![None; f.work_size];
     let mut parts = Vec::new();
     for (index, chunk) in instructions.chunks(PART_SIZE).enumerate() {
