@@ -198,12 +198,13 @@ fn part(
         Ok::<_, String>(operand)
     };
     for (k, ins) in instructions.iter().enumerate() {
-        let (w, value) = match ins {
+        // (the slot written, and `= value` or `op= operand`)
+        let (w, assignment) = match ins {
             Instruction::Input { w, input, element } => {
                 used_inputs[*input] = true;
                 let name = format_ident!("{}", f.inputs[*input].name);
                 let e = Literal::usize_unsuffixed(*element);
-                (*w, quote!(#name[#e]))
+                (*w, quote!(= #name[#e]))
             }
             Instruction::Const { w, value } => {
                 slot[*w] = Some(Operand::Const(*value));
@@ -219,7 +220,10 @@ fn part(
                 body.push(quote!(#name[#c][#r] = #v;));
                 continue;
             }
-            Instruction::Unary { op, w, a } => (*w, unary(op, &read(slot, *a, &mut uses_work)?)?),
+            Instruction::Unary { op, w, a } => {
+                let value = unary(op, &read(slot, *a, &mut uses_work)?)?;
+                (*w, quote!(= #value))
+            }
             Instruction::Binary { op, w, a, b } => {
                 let (lhs, rhs) = (read(slot, *a, &mut uses_work)?, read(slot, *b, &mut uses_work)?);
                 // `w := w op x` as `w op= x` on a local of this part; IEEE
@@ -233,19 +237,16 @@ fn part(
                     None
                 };
                 match in_place {
-                    Some(assign) => {
-                        let id = format_ident!("w{}", w);
-                        body.push(quote!(#id #assign;));
-                        (*w, TokenStream::new())
+                    Some(assign) => (*w, assign),
+                    None => {
+                        let value = binary(op, &lhs, &rhs)?;
+                        (*w, quote!(= #value))
                     }
-                    None => (*w, binary(op, &lhs, &rhs)?),
                 }
             }
         };
         let id = format_ident!("w{}", w);
-        if !value.is_empty() {
-            body.push(quote!(#id = #value;));
-        }
+        body.push(quote!(#id #assignment;));
         slot[w] = Some(Operand::Local(quote!(#id)));
         assignments[w] += 1;
         if crossing.contains(&(first + k)) {
