@@ -131,7 +131,5 @@ pub fn run(request: &Request<'_>) -> Result<String, String> {
         return Err("--h, --steps and --repeats must be positive".into());
     }
     let robot = resolve(request.spec)?;
-    flexdae_robots::visit(robot.info.name, &robot.parameters, Bench { request })
-        .ok_or("robot not in the registry")?
-        .map_err(|e| e.to_string())?
+    robot.visit(Bench { request })
 }

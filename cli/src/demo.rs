@@ -28,9 +28,7 @@ impl RobotVisitor for &Demo<'_> {
 
     fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
         let inner = WithRobot::<R, N, M> { demo: self, robot };
-        flexdae_robots::visit(self.fj.info.name, &self.fj.parameters, inner)
-            .ok_or("flexible-joint robot not in the registry")?
-            .map_err(|e| e.to_string())?
+        self.fj.visit(inner)
     }
 }
 
@@ -148,7 +146,5 @@ pub fn run_demo(experiment_path: &Path, out: &Path) -> Result<String, String> {
     let robot = resolve(&base.join(&experiment.robot))?;
     let fj = resolve(&base.join(&experiment.flexible_joint_robot))?;
     let demo = Demo { experiment: &experiment, out, fj: &fj };
-    flexdae_robots::visit(robot.info.name, &robot.parameters, &demo)
-        .ok_or("robot not in the registry")?
-        .map_err(|e| e.to_string())?
+    robot.visit(&demo)
 }

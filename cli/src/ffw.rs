@@ -153,7 +153,5 @@ pub fn run(request: &Request<'_>) -> Result<String, String> {
         return Err(format!("--order must be 1 to {} (got {})", flexdae_solver::bdf::MAX_ORDER, request.order));
     }
     let reference = read_reference(request.reference, robot.info, request.h)?;
-    flexdae_robots::visit(robot.info.name, &robot.parameters, Solve { request, reference })
-        .ok_or("robot not in the registry")?
-        .map_err(|e| e.to_string())?
+    robot.visit(Solve { request, reference })
 }

@@ -9,6 +9,7 @@ mod demo;
 mod eval;
 mod ffw;
 mod robot;
+mod zeros;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -80,6 +81,21 @@ enum Command {
         #[arg(long, default_value_t = flexdae_solver::Options::default().newton.tolerance)]
         tolerance: f64,
     },
+    /// Zero dynamics (minimum-phase check) along the benchmark circle (JSON to stdout).
+    Zeros {
+        /// Robot spec (YAML).
+        #[arg(long)]
+        spec: PathBuf,
+        /// Sample time, s.
+        #[arg(long, default_value_t = 0.0005)]
+        h: f64,
+        /// Samples of the circle to run.
+        #[arg(long, default_value_t = 800)]
+        steps: usize,
+        /// Analyse every this many samples.
+        #[arg(long, default_value_t = 40)]
+        every: usize,
+    },
     /// Run the paper's simulation example: table, results.json, CSV signals and plots.
     Demo {
         /// Experiment file (YAML).
@@ -105,6 +121,7 @@ fn main() -> ExitCode {
         Command::Bench { spec, h, order, steps, repeats, export, tolerance } => {
             bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref() })
         }
+        Command::Zeros { spec, h, steps, every } => zeros::run(&zeros::Request { spec: &spec, h, steps, every }),
         Command::Ffw { spec, reference, h, order, startup, initial_configuration, out } => ffw::run(&ffw::Request {
             spec: &spec,
             reference: &reference,

@@ -29,3 +29,12 @@ pub fn resolve(path: &Path) -> Result<Resolved, String> {
         .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(Resolved { spec, info, parameters })
 }
+
+impl Resolved {
+    /// Run `visitor` on the generated model with the spec's parameters.
+    pub fn visit<T, V: flexdae_robots::RobotVisitor<Output = Result<T, String>>>(&self, visitor: V) -> Result<T, String> {
+        flexdae_robots::visit(self.info.name, &self.parameters, visitor)
+            .ok_or_else(|| format!("robot {} is listed but not in the registry", self.info.name))?
+            .map_err(|e| format!("{}: {e}", self.spec.name))?
+    }
+}

@@ -1,0 +1,78 @@
+//! The zero-dynamics poles of `flexdae_sim::analysis::zero_dynamics` against
+//! the unreduced system: each pole makes the linearised system's Rosenbrock
+//! matrix `[[s^2 M_a + s R_v + R_q, s B_v + B_q], [C, 0]]` singular, which a
+//! nearby point does not. That matrix is built here from the generated
+//! Jacobians directly, with no null-space projections.
+
+use flexdae_model::{Model, State};
+use flexdae_robots::{ROBOTS, RobotVisitor};
+use flexdae_sim::analysis::zero_dynamics;
+use flexdae_tests::{random_parameters, random_state, random_vector, rng};
+use nalgebra::{Complex, DMatrix, SVector};
+
+/// Smallest singular value of the Rosenbrock matrix at `s`, after scaling
+/// its rows and columns to unit length (so that the entries' units do not
+/// decide it).
+fn rosenbrock_smallest<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>, s: Complex<f64>) -> f64 {
+    let jac = robot.arm_residual_jacobians(x, a_a);
+    let mass = robot.mass_matrix(&x.q_a);
+    let c = robot.output_jacobian(&x.q_a);
+    let real = |v: f64| Complex::new(v, 0.0);
+    let mut p = DMatrix::from_fn(N + M, N + M, |i, j| match (i < N, j < N) {
+        (true, true) => s * s * mass[(i, j)] + s * jac.dv_a[(i, j)] + jac.dq_a[(i, j)],
+        (true, false) => s * jac.dv_m[(i, j - N)] + jac.dq_m[(i, j - N)],
+        (false, true) => real(c[(i - N, j)]),
+        (false, false) => real(0.0),
+    });
+    for _ in 0..3 {
+        for mut row in p.row_iter_mut() {
+            let norm = row.norm();
+            row /= real(norm.max(f64::MIN_POSITIVE));
+        }
+        for mut col in p.column_iter_mut() {
+            let norm = col.norm();
+            col /= real(norm.max(f64::MIN_POSITIVE));
+        }
+    }
+    p.singular_values().min()
+}
+
+struct PencilCheck;
+
+impl RobotVisitor for PencilCheck {
+    type Output = (usize, usize);
+
+    /// (states analysed, poles checked) over random moving states.
+    fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, nominal: R) -> (usize, usize) {
+        let mut rng = rng(7);
+        let (mut states, mut poles) = (0, 0);
+        for sample in 0..12 {
+            let robot = if sample == 0 { nominal.clone() } else { R::from_parameters(&random_parameters(R::INFO, &mut rng)).unwrap() };
+            let x = if sample == 0 { State::zeros() } else { random_state::<N, M>(&mut rng) };
+            let a_a = if sample == 0 { SVector::zeros() } else { random_vector(&mut rng, 5.0) };
+            let Ok(found) = zero_dynamics(&robot, &x, &a_a) else { continue };
+            states += 1;
+            assert_eq!(found.len(), 2 * (N - M), "{}: one pole per internal state", R::INFO.name);
+            for s in found {
+                let at_pole = rosenbrock_smallest(&robot, &x, &a_a, s);
+                let nearby = rosenbrock_smallest(&robot, &x, &a_a, s * 1.05 + Complex::new(1.0, 1.0));
+                assert!(
+                    at_pole < 1e-6 * nearby,
+                    "{} sample {sample}: pole {s} leaves the Rosenbrock matrix regular ({at_pole:.3e} vs {nearby:.3e} nearby)",
+                    R::INFO.name
+                );
+                poles += 1;
+            }
+        }
+        (states, poles)
+    }
+}
+
+#[test]
+fn zero_dynamics_poles_make_the_rosenbrock_matrix_singular() {
+    for info in ROBOTS {
+        let (states, poles) = flexdae_robots::visit(info.name, info.nominal_parameters, PencilCheck).unwrap().unwrap();
+        assert!(states >= 6, "{}: only {states} of 12 states had well-defined zero dynamics", info.name);
+        println!("{}: {poles} poles at {states} states", info.name);
+    }
+}
