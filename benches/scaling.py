@@ -9,7 +9,9 @@ release build time of the robot's crate, and the feedforward step time
 (`flexdae bench`, BDF 1, h = 0.5 ms) over the whole circle (800 steps), or,
 for a chain that is not minimum phase (its internal motion diverges with the
 tool on the path, so Newton gives up), over its first 10 steps; the table says
-which. The table goes to stdout and OUT/scaling.json.
+which, and the zero-dynamics pole with the largest real part at the start
+(`flexdae zeros`: positive means not minimum phase). The table goes to stdout
+and OUT/scaling.json.
 """
 
 from __future__ import annotations
@@ -39,6 +41,12 @@ def run(cmd: list[str], cwd: Path, env: dict | None = None, check: bool = True) 
     return elapsed, done.stdout
 
 
+def zeros_cell(row: dict) -> str:
+    """The start's slowest zero-dynamics pole, or why there is none."""
+    worst = row["zero_dynamics_worst_per_s"]
+    return "singular" if worst is None else f"{worst:+.3g}"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=REPO / "out" / "scaling")
@@ -65,9 +73,11 @@ def main() -> int:
         derive, _ = run([python, "-m", "flexdae_codegen", str(spec), "--ir", str(ir)], work / "codegen")
         emit, _ = run([str(emitter), str(ir), "--out", str(work / "generated")], work)
         source = sum(p.stat().st_size for p in (work / "generated" / f"chain{r}" / "src").glob("*.rs"))
-        instructions = {f["name"]: len(f["instructions"]) for f in json.loads(ir.read_text())["functions"]}
+        model = json.loads(ir.read_text())
+        instructions = {f["name"]: len(f["instructions"]) for f in model["functions"]}
         rows.append({
-            "bodies": r, "n": 3 * r, "m": min(r, 6), "derive_s": derive, "emit_s": emit,
+            "bodies": r, "n": len(model["robot"]["dofs"]), "m": len(model["robot"]["motors"]),
+            "derive_s": derive, "emit_s": emit,
             "source_bytes": source,
             "newton_residual_instructions": instructions["newton_residual"],
             "newton_system_instructions": instructions["newton_system"],
@@ -91,16 +101,19 @@ def main() -> int:
         if text is None:
             raise SystemExit(f"chain{row['bodies']}: no feedforward even over 10 steps")
         bench = json.loads(text)
+        _, zeros = run([str(flexdae), "zeros", "--spec", str(spec), "--steps", "1"], work)
+        start = json.loads(zeros)["samples"][0]
+        row["zero_dynamics_worst_per_s"] = start["worst"]["real_per_s"] if "worst" in start else None
         row["steps"] = steps
         row["ns_per_step_median"] = bench["ns_per_step_median"]
         row["newton_iterations_mean"] = bench["newton_iterations_mean"]
     (out / "scaling.json").write_text(json.dumps(rows, indent=2) + "\n")
-    print("| R | N | M | derive [s] | emit [s] | source [MB] | build [s] | residual ops | system ops | steps | step [ns] | iterations |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| R | N | M | derive [s] | emit [s] | source [MB] | build [s] | residual ops | system ops | zero dynamics [1/s] | steps | step [ns] | iterations |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         print(f"| {row['bodies']} | {row['n']} | {row['m']} | {row['derive_s']:.1f} | {row['emit_s']:.1f} | "
               f"{row['source_bytes'] / 1e6:.2f} | {row['crate_build_release_s']:.1f} | {row['newton_residual_instructions']} | "
-              f"{row['newton_system_instructions']} | {row['steps']} | {row['ns_per_step_median']:.0f} | "
+              f"{row['newton_system_instructions']} | {zeros_cell(row)} | {row['steps']} | {row['ns_per_step_median']:.0f} | "
               f"{row['newton_iterations_mean']:.2f} |")
     return 0
 

@@ -113,8 +113,9 @@ pub struct NewtonSettings {
     /// Largest change of any position in one iteration (a trust region that
     /// keeps far starting guesses from jumping to another branch).
     pub max_step: f64,
-    /// A kept matrix is refreshed when an iteration contracts by less than this;
-    /// 0 refreshes it every iteration (full Newton).
+    /// A kept matrix is refreshed when an iteration contracts by less than this,
+    /// or than four times the contraction a fresh matrix last achieved (at most
+    /// 0.5), whichever is larger; 0 refreshes it every iteration (full Newton).
     pub refresh_contraction: f64,
 }
 
@@ -131,6 +132,10 @@ pub(crate) struct NewtonCache<const N: usize, const M: usize> {
     motor_slopes: SVector<f64, M>,
     /// `c_v` the matrix was built for.
     c_v: f64,
+    /// Contraction of the first iteration after the last refresh: what a
+    /// fresh matrix achieves here (the matrix leaves out motion terms, so on
+    /// a fast path even a fresh one contracts by less than full Newton).
+    fresh_contraction: f64,
 }
 
 impl<const N: usize, const M: usize> NewtonCache<N, M> {
@@ -142,6 +147,7 @@ impl<const N: usize, const M: usize> NewtonCache<N, M> {
             newton_matrix: SMatrix::zeros(),
             motor_slopes: SVector::zeros(),
             c_v: f64::NAN,
+            fresh_contraction: 0.0,
         }
     }
 
@@ -208,6 +214,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     let mut previous: Option<f64> = None;
     let mut r: SVector<f64, N>;
     let mut fresh = false;
+    let mut after_refresh = false;
     let mut last_step = SVector::<f64, N>::zeros();
     let mut trig = Trig::of(&q_a);
     loop {
@@ -257,8 +264,13 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         let mut converged = size <= (tolerance * 1e-2).max(rounding);
         if let Some(before) = previous {
             let theta = size / before;
-            if theta >= settings.refresh_contraction && !fresh {
-                // slow with a kept matrix: rebuild it for the next iteration
+            if after_refresh {
+                cache.fresh_contraction = theta;
+            }
+            // slow with a kept matrix: rebuild it for the next iteration,
+            // unless a fresh one would not do clearly better
+            let limit = settings.refresh_contraction.max((4.0 * cache.fresh_contraction).min(0.5));
+            if theta >= limit && !fresh {
                 cache.inverse = None;
             }
             converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance;
@@ -269,6 +281,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             break;
         }
         previous = Some(size);
+        after_refresh = fresh;
         fresh = false;
     }
 
