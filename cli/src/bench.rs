@@ -43,11 +43,12 @@ impl RobotVisitor for Bench<'_> {
         let fresh = || Feedforward::new(robot.clone(), h, order, x0, 0.0, options).map_err(|e| e.to_string());
         // warm-up, and the iteration count
         let mut ffw = fresh()?;
-        let mut iterations = 0usize;
+        let (mut iterations, mut refreshes) = (0usize, 0usize);
         let mut torques = Vec::with_capacity(steps);
         for zk in &z[1..] {
             let sample = ffw.step(zk).map_err(|e| e.to_string())?;
             iterations += sample.iterations;
+            refreshes += sample.refreshes;
             torques.push(sample.u);
         }
         if let Some(dir) = export {
@@ -86,6 +87,7 @@ impl RobotVisitor for Bench<'_> {
             "ns_per_step_p99": quantile(&single, 0.99),
             "ns_per_step_max": single[single.len() - 1],
             "newton_iterations_mean": iterations as f64 / steps as f64,
+            "newton_matrix_refreshes_mean": refreshes as f64 / steps as f64,
             "repeats": repeats,
             "newton_tolerance": tolerance,
         });

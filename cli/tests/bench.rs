@@ -21,7 +21,7 @@ fn prints_the_timing_fields_and_exports_the_run() {
     assert_eq!(json["robot"], "planar5dof");
     assert_eq!(json["order"], 2);
     assert_eq!(json["steps"], 50);
-    for field in ["ns_per_step_median", "ns_per_step_p99", "ns_per_step_max", "newton_iterations_mean"] {
+    for field in ["ns_per_step_median", "ns_per_step_p99", "ns_per_step_max", "newton_iterations_mean", "newton_matrix_refreshes_mean"] {
         assert!(json[field].as_f64().is_some_and(|v| v > 0.0), "{field}: {}", json[field]);
     }
     assert!(json["ns_per_step_median"].as_f64() <= json["ns_per_step_max"].as_f64());

@@ -5,6 +5,7 @@
 use flexdae_model::{Model, State};
 use flexdae_planar5dof::Planar5dof;
 use flexdae_planar5dof_fj::Planar5dofFj;
+use flexdae_sim::analysis::zero_dynamics;
 use flexdae_sim::hold::Hold;
 use flexdae_sim::path::{CirclePath, OutputMap};
 use flexdae_sim::plant::Accuracy;
@@ -244,4 +245,46 @@ fn a_moving_start_under_gravity_enters_the_path_consistently() {
     // a run-in that is not a multiple of h is refused
     let error = Feedforward::new_moving(robot, h, 3, &z0, t0, 0.20025, &start_configuration(), Options::default()).unwrap_err();
     assert!(error.to_string().contains("not a positive multiple"), "{error}");
+}
+
+/// The linear zero-dynamics analysis against the nonlinear feedforward: after
+/// the circle, with the tool held still, the feedforward's elastic DOF rings
+/// at the zero-dynamics pole. BDF 2 at 0.5 ms damps a 8 Hz mode by about
+/// 2e-4 1/s and shifts it by 0.01 %, far below the tolerances.
+#[test]
+fn the_elastic_dof_rings_at_the_zero_dynamics_pole_after_the_motion() {
+    let robot = Planar5dof::nominal();
+    let (map, path, h) = (output_map(), paper_circle(), 5e-4);
+    let z0 = map.outputs(&path.at(0.0)[0], false);
+    let x0 = initial_state_at_rest(&robot, &z0, &start_configuration()).unwrap();
+    let pole = zero_dynamics(&robot, &x0, &SVector::zeros()).unwrap()[0];
+    let (end, watch) = (path.duration(), 1.5);
+    let steps = ((end + watch) / h).round() as usize;
+    let z = sample_outputs(&path, &map, h, steps);
+    let mut ffw = Feedforward::new(robot, h, 2, x0, 0.0, Options::default()).unwrap();
+    let elastic = 2; // rb3's ry, the one unactuated DOF
+    let mut ringing = Vec::new();
+    for zk in &z[1..] {
+        let sample = ffw.step(zk).unwrap();
+        if sample.t > end {
+            ringing.push((sample.t, sample.state.q_a[elastic] - x0.q_a[elastic]));
+        }
+    }
+    // frequency from the upward zero crossings, decay from the peaks
+    let crossings: Vec<f64> = ringing
+        .windows(2)
+        .filter(|w| w[0].1 < 0.0 && w[1].1 >= 0.0)
+        .map(|w| w[0].0 + (w[1].0 - w[0].0) * w[0].1 / (w[0].1 - w[1].1))
+        .collect();
+    let periods = (crossings.len() - 1) as f64;
+    let frequency = periods / (crossings[crossings.len() - 1] - crossings[0]);
+    let peak = |from: f64, to: f64| ringing.iter().filter(|(t, _)| (from..to).contains(t)).map(|(_, q)| q.abs()).fold(0.0, f64::max);
+    let period = 1.0 / frequency;
+    let (early, late) = (end + 0.2, end + watch - period);
+    let decay = (peak(late, late + period) / peak(early, early + period)).ln() / (late - early);
+    let expected_hz = pole.im.abs() / (2.0 * std::f64::consts::PI);
+    println!("{frequency:.4} Hz vs {expected_hz:.4} Hz, decay {decay:.4} vs {:.4} 1/s over {periods} periods", pole.re);
+    assert!(periods >= 8.0, "{periods} periods");
+    assert!((frequency / expected_hz - 1.0).abs() < 5e-3, "rings at {frequency:.4} Hz, pole at {expected_hz:.4} Hz");
+    assert!((decay / pole.re - 1.0).abs() < 0.05, "decays at {decay:.4} 1/s, pole real part {:.4}", pole.re);
 }

@@ -108,6 +108,8 @@ pub struct Sample<const N: usize, const M: usize> {
     pub a_a: SVector<f64, N>,
     /// Newton iterations the step took.
     pub iterations: usize,
+    /// How many of them built a new Newton matrix (the expensive ones).
+    pub refreshes: usize,
 }
 
 /// The last `MAX_ORDER` solved states in a ring.
@@ -272,7 +274,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         }
         self.history.push(x);
         self.t = t;
-        Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations })
+        Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations, refreshes: solved.refreshes })
     }
 }
 

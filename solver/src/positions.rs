@@ -187,6 +187,8 @@ pub(crate) struct Solved<const N: usize, const M: usize> {
     pub state: State<N, M>,
     pub a_a: SVector<f64, N>,
     pub iterations: usize,
+    /// Iterations that built a new Newton matrix.
+    pub refreshes: usize,
 }
 
 /// Whether every entry is finite (a NaN or infinity makes the sum non-finite).
@@ -211,6 +213,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         cache.inverse = None;
     }
     let mut iterations = 0;
+    let mut refreshes = 0;
     let mut previous: Option<f64> = None;
     let mut r: SVector<f64, N>;
     let mut fresh = false;
@@ -229,6 +232,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         let output_error;
         if cache.inverse.is_none() {
             let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z, &trig);
+            refreshes += 1;
             if !finite(&system.r) || !finite(&system.newton_matrix) {
                 return Err(SolveFailure::NotFinite { iterations });
             }
@@ -309,5 +313,5 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         r_k = SVector::from_fn(|j, _| r[roles.motor_dof[j]]);
     }
     let (state, a_a) = affine.state(&q_a, &q_m);
-    Ok(Solved { state, a_a, iterations })
+    Ok(Solved { state, a_a, iterations, refreshes })
 }
