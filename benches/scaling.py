@@ -9,7 +9,7 @@ release build time of the robot's crate, and the feedforward step time
 (`flexdae bench`, BDF 1, h = 0.5 ms) over the whole circle (800 steps), or,
 for a chain that is not minimum phase (its internal motion diverges with the
 tool on the path, so Newton gives up), over its first 10 steps; the table says
-which, and the zero-dynamics pole with the largest real part at the start
+which (none: it fails within 10 steps), and the zero-dynamics pole with the largest real part at the start
 (`flexdae zeros`: positive means not minimum phase). The table goes to stdout
 and OUT/scaling.json.
 """
@@ -98,23 +98,23 @@ def main() -> int:
                            "--repeats", str(repeats)], work, check=False)
             if text is not None:
                 break
-        if text is None:
-            raise SystemExit(f"chain{row['bodies']}: no feedforward even over 10 steps")
-        bench = json.loads(text)
         _, zeros = run([str(flexdae), "zeros", "--spec", str(spec), "--steps", "1"], work)
         start = json.loads(zeros)["samples"][0]
         row["zero_dynamics_worst_per_s"] = start["worst"]["real_per_s"] if "worst" in start else None
-        row["steps"] = steps
-        row["ns_per_step_median"] = bench["ns_per_step_median"]
-        row["newton_iterations_mean"] = bench["newton_iterations_mean"]
+        bench = json.loads(text) if text is not None else {}
+        row["steps"] = steps if text is not None else 0
+        for key in ("ns_per_step_median", "newton_iterations_mean", "newton_matrix_refreshes_mean"):
+            row[key] = bench.get(key)
     (out / "scaling.json").write_text(json.dumps(rows, indent=2) + "\n")
-    print("| R | N | M | derive [s] | emit [s] | source [MB] | build [s] | residual ops | system ops | zero dynamics [1/s] | steps | step [ns] | iterations |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| R | N | M | derive [s] | emit [s] | source [MB] | build [s] | residual ops | system ops "
+          "| zero dynamics [1/s] | steps | step [ns] | evaluations | refreshes |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
+        timing = ("| fails in 10 steps | | |" if row["steps"] == 0 else
+                  f"| {row['ns_per_step_median']:.0f} | {row['newton_iterations_mean']:.2f} | {row['newton_matrix_refreshes_mean']:.3f} |")
         print(f"| {row['bodies']} | {row['n']} | {row['m']} | {row['derive_s']:.1f} | {row['emit_s']:.1f} | "
               f"{row['source_bytes'] / 1e6:.2f} | {row['crate_build_release_s']:.1f} | {row['newton_residual_instructions']} | "
-              f"{row['newton_system_instructions']} | {zeros_cell(row)} | {row['steps']} | {row['ns_per_step_median']:.0f} | "
-              f"{row['newton_iterations_mean']:.2f} |")
+              f"{row['newton_system_instructions']} | {zeros_cell(row)} | {row['steps']} " + timing)
     return 0
 
 
