@@ -179,7 +179,9 @@ impl fmt::Display for SetupError {
 impl std::error::Error for SetupError {}
 
 fn finite<const N: usize, const M: usize>(x: &State<N, M>) -> bool {
-    x.q_a.iter().chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()).all(|v| v.is_finite())
+    // a NaN or infinity makes the sum non-finite; only then look entry by entry
+    (x.q_a.sum() + x.q_m.sum() + x.v_a.sum() + x.v_m.sum()).is_finite()
+        || x.q_a.iter().chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()).all(|v| v.is_finite())
 }
 
 impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {

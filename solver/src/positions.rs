@@ -259,7 +259,6 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             step *= settings.max_step / size;
         }
         q_a -= step;
-        trig = trig.shifted(&step, &q_a);
         last_step = step;
         let tolerance = settings.tolerance * q_a.amax().max(1.0);
         // a step this small needs no estimate of what is left; nor one at the
@@ -284,6 +283,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         if converged && size <= settings.max_step {
             break;
         }
+        trig = trig.shifted(&step, &q_a);
         previous = Some(size);
         after_refresh = fresh;
         fresh = false;
@@ -293,6 +293,10 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     // evaluation (|dq| is at the tolerance); then each row's own motor.
     let r_final = r - cache.newton_matrix * last_step;
     let mut r_k = SVector::<f64, M>::from_fn(|j, _| r_final[roles.motor_dof[j]]);
+    if !R::INFO.linear_gearboxes {
+        // the motor rows' own iteration evaluates at the final q_a
+        trig = trig.shifted(&last_step, &q_a);
+    }
     for motor_iteration in 0..settings.max_iterations {
         let delta = r_k.component_div(&cache.motor_slopes);
         if !finite(&delta) {

@@ -7,13 +7,17 @@
 //! `[[f64; rows]; cols]` arrays, the layout of nalgebra's `ArrayStorage`,
 //! written in full (structural zeros included).
 //!
-//! A function of more than [`PART_SIZE`] instructions is cut into parts of
-//! that many, each its own `#[inline(never)]` function: the optimiser's time
-//! grows faster than linearly with the size of one function (an 18-DOF
-//! chain's crate, functions of up to 89k instructions, built in 329 s whole
-//! and in 49 s in parts), and a part bounds it. A value that a later part reads is stored in a work array on
-//! the caller's stack (`[f64; work_size]`, indexed by its CasADi work slot)
-//! when it is computed, and read from there.
+//! A function of more than [`WHOLE_LIMIT`] instructions is cut into parts of
+//! [`PART_SIZE`], each its own `#[inline(never)]` function: the optimiser's
+//! time grows faster than linearly with the size of one function, and a part
+//! bounds it. The 18-DOF chain of `codegen/chain_spec.py 8` (functions of up
+//! to 70k instructions) builds in release in 64 s in parts of 3000, 56 s in
+//! parts of 1500 and 48 s in parts of 800; an earlier 18-DOF chain took 329 s
+//! with its functions whole. Functions up to the limit, the per-iteration
+//! residual among them, stay whole: a part boundary costs stores and loads.
+//! A value that a later part reads is stored in a work array on the caller's
+//! stack (`[f64; work_size]`, indexed by its CasADi work slot) when it is
+//! computed, and read from there.
 
 use crate::ir::{Function, Instruction};
 use std::collections::HashSet;
@@ -26,8 +30,16 @@ pub fn float_literal(value: f64) -> TokenStream {
     if value.is_sign_negative() { quote!(-#lit) } else { quote!(#lit) }
 }
 
-/// Instructions per function part (see the module documentation).
-pub const PART_SIZE: usize = 3000;
+/// Functions of up to this many instructions are emitted whole.
+pub const WHOLE_LIMIT: usize = 3000;
+
+/// Instructions per part of a larger function (see the module documentation).
+pub const PART_SIZE: usize = 800;
+
+/// How many instructions each part of a function of `len` takes.
+fn part_size(len: usize) -> usize {
+    if len <= WHOLE_LIMIT { len.max(1) } else { PART_SIZE }
+}
 
 /// A value read from a work slot: a local of the current part, a value an
 /// earlier part stored in the work array, or a constant inlined at its use.
@@ -148,14 +160,14 @@ fn slots(ins: &Instruction) -> (Vec<usize>, Option<usize>) {
 }
 
 /// The instructions (by index) whose value a later part reads.
-fn read_by_later_parts(instructions: &[Instruction], work_size: usize) -> HashSet<usize> {
+fn read_by_later_parts(instructions: &[Instruction], work_size: usize, part_size: usize) -> HashSet<usize> {
     let mut definition: Vec<Option<usize>> = vec![None; work_size];
     let mut crossing = HashSet::new();
     for (i, ins) in instructions.iter().enumerate() {
         let (reads, write) = slots(ins);
         for w in reads {
             if let Some(d) = definition[w]
-                && d / PART_SIZE < i / PART_SIZE
+                && d / part_size < i / part_size
                 && !matches!(instructions[d], Instruction::Const { .. })
             {
                 crossing.insert(d);
@@ -270,11 +282,12 @@ fn part(
 /// The Rust function for `f`, with `p` (the parameter vector) as first input.
 pub fn emit(f: &Function) -> Result<TokenStream, String> {
     let instructions = f.decode()?;
-    let crossing = read_by_later_parts(&instructions, f.work_size);
+    let size = part_size(instructions.len());
+    let crossing = read_by_later_parts(&instructions, f.work_size, size);
     let mut slot: Vec<Option<Operand>> = vec![None; f.work_size];
     let mut parts = Vec::new();
-    for (index, chunk) in instructions.chunks(PART_SIZE).enumerate() {
-        let first = index * PART_SIZE;
+    for (index, chunk) in instructions.chunks(size).enumerate() {
+        let first = index * size;
         parts.push(part(f, chunk, first, &mut slot, &crossing)?);
         // what the next part may read of this one's locals is in the work array
         for (w, s) in slot.iter_mut().enumerate() {
