@@ -1,4 +1,5 @@
-//! Linear analysis at a rest state: natural frequencies of the elastic modes.
+//! Linear analysis: natural frequencies of the elastic modes at a rest state,
+//! and the zero dynamics (the minimum-phase check) at any state.
 
 use flexdae_model::{Model, State};
 use nalgebra::{DMatrix, SymmetricEigen};
