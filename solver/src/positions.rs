@@ -277,8 +277,11 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
                 cache.inverse = None;
             }
             converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance;
-            // below the tolerance and no longer contracting: the rounding floor
-            converged |= theta >= 0.5 && size <= tolerance;
+            // no longer contracting below the tolerance, or at the rounding
+            // floor (the residual's own rounding through the matrix, a few
+            // times that of the positions): a tolerance asked for below the
+            // floor gets the floor, not a failure
+            converged |= theta >= 0.5 && size <= tolerance.max(16.0 * rounding);
         }
         if converged && size <= settings.max_step {
             break;
