@@ -3,6 +3,7 @@
 use crate::robot::resolve;
 use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
+use flexdae_sim::analysis::zero_dynamics;
 use flexdae_solver::{Options, Solution, Startup, initial_state_at_rest, solve_trajectory};
 use nalgebra::SVector;
 use std::fmt::Write as _;
@@ -114,7 +115,7 @@ impl RobotVisitor for Solve<'_> {
         let x0 = rest_state(&robot, &z[0], &request.guess)?;
         let options = Options { startup: request.startup, ..Options::default() };
         let t0 = self.reference.t[0];
-        let result = solve_trajectory(robot, request.h, request.order, x0, t0, &z, options).map_err(|e| e.to_string())?;
+        let result = solve_trajectory(robot.clone(), request.h, request.order, x0, t0, &z, options).map_err(|e| e.to_string())?;
         let write = |solution: &Solution<N, M>| {
             std::fs::write(request.out, solution_csv(solution)).map_err(|e| format!("{}: {e}", request.out.display()))
         };
@@ -132,14 +133,37 @@ impl RobotVisitor for Solve<'_> {
             Err(failure) => {
                 write(&failure.partial)?;
                 Err(format!(
-                    "{}: {} (the {} samples before it are in {})",
+                    "{}: {} (the {} samples before it are in {}){}",
                     request.reference.display(),
                     failure.error,
                     failure.partial.t.len(),
-                    request.out.display()
+                    request.out.display(),
+                    zero_dynamics_note(&robot, &failure.partial.states, request.h)
                 ))
             }
         }
+    }
+}
+
+/// Why a run may have failed, from the zero dynamics at its last solved
+/// state (accelerations from its last two samples): empty when they are stable.
+fn zero_dynamics_note<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, states: &[State<N, M>], h: f64) -> String {
+    let Some(last) = states.last() else { return String::new() };
+    let a_a = match states {
+        [.., before, last] => (last.v_a - before.v_a) / h,
+        _ => SVector::zeros(),
+    };
+    match zero_dynamics(robot, last, &a_a) {
+        Ok(poles) => match poles.first() {
+            Some(p) if p.re > 0.0 => format!(
+                "; the zero dynamics there are unstable (pole at {:+.4} 1/s, {:.1} Hz): the robot is not minimum phase on this path \
+                 and has no causal feedforward (see flexdae zeros)",
+                p.re,
+                p.im.abs() / (2.0 * std::f64::consts::PI)
+            ),
+            _ => String::new(),
+        },
+        Err(e) => format!("; at the last solved sample {e}"),
     }
 }
 

@@ -88,3 +88,49 @@ fn a_reference_off_the_sample_grid_is_refused() {
     let (bad_order, _) = ffw(&dir, &reference(0.001, 10, false), "0.001", &["--order", "9"]);
     assert!(String::from_utf8_lossy(&bad_order.stderr).contains("--order must be 1 to 6"));
 }
+
+/// A non-minimum-phase robot's failure names the unstable zero dynamics: the
+/// start of the benchmark circle for spatial3r (what `flexdae bench --export`
+/// writes), continued at its last velocity until the feedforward diverges.
+#[test]
+fn a_failure_on_a_non_minimum_phase_path_says_so() {
+    let dir = scratch("nmp");
+    let bench = Command::new(env!("CARGO_BIN_EXE_flexdae"))
+        .args(["bench", "--spec"])
+        .arg(repo().join("robot-specs/spatial3r.yaml"))
+        .args(["--steps", "20", "--repeats", "1", "--export"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(bench.status.success(), "{}", String::from_utf8_lossy(&bench.stderr));
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("reference.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let (last, before) = (&rows[rows.len() - 1], &rows[rows.len() - 2]);
+    let mut reference = String::from("t,z1,z2,z3\n");
+    for k in 0..rows.len() + 100 {
+        let row: Vec<f64> = match rows.get(k) {
+            Some(row) => row.clone(),
+            None => {
+                let j = (k + 1 - rows.len()) as f64;
+                last.iter().zip(before).map(|(a, b)| a + j * (a - b)).collect()
+            }
+        };
+        reference += &(row.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(",") + "\n");
+    }
+    std::fs::write(dir.join("z.csv"), reference).unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_flexdae"))
+        .args(["ffw", "--spec"])
+        .arg(repo().join("robot-specs/spatial3r.yaml"))
+        .arg("--reference")
+        .arg(dir.join("z.csv"))
+        .args(["--h", "0.0005", "--out"])
+        .arg(dir.join("out.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&output.stderr);
+    assert!(message.contains("t = ") && message.contains("zero dynamics there are unstable"), "{message}");
+}
