@@ -56,11 +56,13 @@ bench:
 
 # flexdae's backward-Euler step beside the same step built with CasADi's
 # fast_newton rootfinder, generated to C and compiled -O3 -march=native, on the
-# same trajectory; prints both times, the ratio and how far the torques differ.
+# same trajectory; prints both times (alternating rounds), the ratios and how
+# far the torques differ.
 SPEC ?= robot-specs/planar5dof.yaml
 TOL ?= 1e-12
 bench-peer: venv
 	cargo build --quiet --release -p flexdae
 	@mkdir -p out/peer
-	./target/release/flexdae bench --spec $(SPEC) --h 0.0005 --order 1 --steps 1000 --tolerance $(TOL) --export out/peer > out/peer/flexdae_bench.json
-	cd out/peer && ../../.venv/bin/python ../../benches/peer/casadi_peer.py --spec $(abspath $(SPEC)) --dir . --h 0.0005
+	./target/release/flexdae bench --spec $(SPEC) --h 0.0005 --order 1 --steps 1000 --tolerance $(TOL) --repeats 1 --export out/peer > /dev/null
+	cd out/peer && ../../.venv/bin/python ../../benches/peer/casadi_peer.py --spec $(abspath $(SPEC)) --dir . --h 0.0005 \
+		--flexdae $(abspath target/release/flexdae) --tolerance $(TOL)

@@ -3,10 +3,13 @@ the backward-Euler step solved by CasADi's ``fast_newton`` rootfinder,
 code-generated to C and compiled with ``gcc -O3 -march=native``.
 
 It runs the trajectory that ``flexdae bench --export DIR`` wrote (reference,
-start state, parameters), times it, checks its torques against flexdae's and
-prints both times and the ratio as JSON. Usage:
+start state, parameters), checks its torques against flexdae's, and times
+both in alternating rounds (flexdae, peer, flexdae, peer, ...) so that a
+shared machine's drifting load falls on both alike; it prints both medians,
+each round's ratio and their median as JSON. Usage:
 
-    python casadi_peer.py --spec SPEC.yaml --dir DIR --h H [--repeats R]
+    python casadi_peer.py --spec SPEC.yaml --dir DIR --h H --flexdae BIN
+        [--tolerance TOL] [--repeats R] [--rounds K]
 """
 
 from __future__ import annotations
@@ -112,7 +115,10 @@ def main() -> int:
     parser.add_argument("--spec", type=Path, required=True)
     parser.add_argument("--dir", type=Path, required=True, help="what flexdae bench --export wrote")
     parser.add_argument("--h", type=float, required=True)
-    parser.add_argument("--repeats", type=int, default=50)
+    parser.add_argument("--flexdae", type=Path, required=True, help="the flexdae program")
+    parser.add_argument("--tolerance", type=float, default=1e-12, help="flexdae's Newton tolerance")
+    parser.add_argument("--repeats", type=int, default=50, help="trajectories per timing")
+    parser.add_argument("--rounds", type=int, default=5, help="alternating timing rounds")
     args = parser.parse_args()
     robot = spec.load(args.spec)
     n, m = len(robot.dofs), len(robot.motors)
@@ -139,23 +145,26 @@ def main() -> int:
     data = build / "input.txt"
     data.write_text("\n".join(f"{v:.17g}" for v in [*x0, *values, *reference[:, 1:].ravel()]) + "\n")
     out = build / "peer_u.csv"
-    timing = subprocess.run(
-        [str(build / "peer"), str(2 * (n + m)), str(m), str(len(values)), str(steps), str(args.repeats), str(data), str(out)],
-        check=True, capture_output=True, text=True,
-    ).stdout.split()
+    peer_cmd = [str(build / "peer"), str(2 * (n + m)), str(m), str(len(values)), str(steps), str(args.repeats), str(data), str(out)]
+    flexdae_cmd = [str(args.flexdae), "bench", "--spec", str(args.spec), "--h", str(args.h), "--order", "1",
+                   "--steps", str(steps), "--repeats", str(args.repeats), "--tolerance", str(args.tolerance)]
+    rounds = []
+    for _ in range(args.rounds):
+        ours = json.loads(subprocess.run(flexdae_cmd, check=True, capture_output=True, text=True).stdout)
+        theirs = float(subprocess.run(peer_cmd, check=True, capture_output=True, text=True).stdout.split()[0])
+        rounds.append((ours["ns_per_step_median"], theirs))
     peer_u = np.loadtxt(out, delimiter=",", ndmin=2)
     difference = float(np.abs(peer_u - flexdae_u).max() / np.abs(flexdae_u).max())
-    flexdae = json.loads((args.dir / "flexdae_bench.json").read_text())
-    peer_median = float(timing[0])
+    ratios = [theirs / ours for ours, theirs in rounds]
     print(json.dumps({
         "robot": robot.name,
         "h": args.h,
         "steps": steps,
-        "casadi_fast_newton_c_ns_per_step_median": peer_median,
-        "casadi_ns_per_step_min_run": float(timing[1]),
-        "casadi_ns_per_step_max_run": float(timing[2]),
-        "flexdae_ns_per_step_median": flexdae["ns_per_step_median"],
-        "speedup": peer_median / flexdae["ns_per_step_median"],
+        "flexdae_tolerance": args.tolerance,
+        "casadi_fast_newton_c_ns_per_step_median": float(np.median([t for _, t in rounds])),
+        "flexdae_ns_per_step_median": float(np.median([o for o, _ in rounds])),
+        "speedup_per_round": [round(r, 2) for r in ratios],
+        "speedup_median": float(np.median(ratios)),
         "u_max_relative_difference": difference,
     }, indent=2))
     if difference >= 1e-6:
