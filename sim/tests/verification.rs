@@ -289,7 +289,7 @@ fn the_elastic_dof_rings_at_the_zero_dynamics_pole_after_the_motion() {
     assert!((decay / pole.re - 1.0).abs() < 0.05, "decays at {decay:.4} 1/s, pole real part {:.4}", pole.re);
 }
 
-/// A Newton tolerance below what rounding allows (here 3e-15 and 1e-16 on
+/// A Newton tolerance below what rounding allows (here 3e-15 to 1e-16 on
 /// positions of order 1) converges to the rounding floor on every step of
 /// the circle instead of failing where the iterates stop contracting.
 #[test]
@@ -297,7 +297,7 @@ fn a_tolerance_below_the_rounding_floor_gets_the_floor() {
     let (robot, map, path, h) = (Planar5dof::nominal(), output_map(), paper_circle(), 5e-4);
     let z = sample_outputs(&path, &map, h, (path.duration() / h) as usize);
     let x0 = initial_state_at_rest(&robot, &z[0], &start_configuration()).unwrap();
-    for tolerance in [3e-15, 1e-16] {
+    for tolerance in [3e-15, 1e-15, 1e-16] {
         let mut options = Options::default();
         options.newton.tolerance = tolerance;
         let mut ffw = Feedforward::new(robot.clone(), h, 1, x0, 0.0, options).unwrap();

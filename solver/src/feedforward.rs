@@ -112,10 +112,14 @@ pub struct Sample<const N: usize, const M: usize> {
     pub refreshes: usize,
 }
 
-/// The last `MAX_ORDER` solved states in a ring.
+/// Solved states kept: the BDF of order `MAX_ORDER` reads that many, the
+/// predictor of degree `MAX_ORDER` one more.
+const HISTORY: usize = MAX_ORDER + 1;
+
+/// The last `HISTORY` solved states in a ring.
 #[derive(Debug, Clone, Copy)]
 struct History<const N: usize, const M: usize> {
-    states: [State<N, M>; MAX_ORDER],
+    states: [State<N, M>; HISTORY],
     /// Where the newest state is.
     newest: usize,
     /// How many entries are real (the rest repeat the oldest).
@@ -124,14 +128,47 @@ struct History<const N: usize, const M: usize> {
 
 impl<const N: usize, const M: usize> History<N, M> {
     fn push(&mut self, x: State<N, M>) {
-        self.newest = (self.newest + MAX_ORDER - 1) % MAX_ORDER;
+        self.newest = (self.newest + HISTORY - 1) % HISTORY;
         self.states[self.newest] = x;
-        self.len = (self.len + 1).min(MAX_ORDER);
+        self.len = (self.len + 1).min(HISTORY);
     }
 
     /// The state `j` samples back (0: the newest).
     fn back(&self, j: usize) -> &State<N, M> {
-        &self.states[(self.newest + j) % MAX_ORDER]
+        &self.states[(self.newest + j) % HISTORY]
+    }
+
+    /// The degree-`degree` polynomial through the newest positions, at the next sample.
+    fn extrapolate(&self, degree: usize) -> (SVector<f64, N>, SVector<f64, M>) {
+        let w = bdf::extrapolation(degree);
+        let (mut q_a, mut q_m) = (SVector::<f64, N>::zeros(), SVector::<f64, M>::zeros());
+        for (j, weight) in w.iter().enumerate().take(degree + 1) {
+            q_a += self.back(j).q_a * *weight;
+            q_m += self.back(j).q_m * *weight;
+        }
+        (q_a, q_m)
+    }
+}
+
+/// The predictor's degree, chosen by what predicted best: each step also
+/// tries a neighbouring degree (one lower and one higher in turn) and moves
+/// to it when it would have come closer to the solved positions. A smooth
+/// motion and a tight tolerance favour high degrees (the paper's circle:
+/// median error 1e-10 rad at degree 4, 1e-13 at degree 6); fast elastic
+/// modes or loose convergence, whose errors high degrees amplify, low ones.
+#[derive(Debug, Clone, Copy)]
+struct PredictorDegree {
+    degree: usize,
+    probe_higher: bool,
+}
+
+impl PredictorDegree {
+    /// The degree to use and the one to try, for a history of `len` states.
+    fn pair(&self, len: usize) -> (usize, usize) {
+        let top = len.saturating_sub(1).min(MAX_ORDER);
+        let used = self.degree.min(top);
+        let tried = if self.probe_higher { (used + 1).min(top) } else { used.saturating_sub(1).max(1).min(top) };
+        (used, tried)
     }
 }
 
@@ -148,6 +185,7 @@ pub struct Feedforward<R, const N: usize, const M: usize> {
     order: usize,
     options: Options,
     history: History<N, M>,
+    predictor: PredictorDegree,
     cache: NewtonCache<N, M>,
     t: f64,
 }
@@ -200,11 +238,12 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         }
         let roles = RowRoles::of::<R>().ok_or(SetupError::Structure)?;
         let len = match options.startup {
-            Startup::AtRest => MAX_ORDER,
+            Startup::AtRest => HISTORY,
             Startup::RampUp => 1,
         };
-        let history = History { states: [x0; MAX_ORDER], newest: 0, len };
-        Ok(Self { robot, roles, h, order, options, history, cache: NewtonCache::empty(), t: t0 })
+        let history = History { states: [x0; HISTORY], newest: 0, len };
+        let predictor = PredictorDegree { degree: 4, probe_higher: true };
+        Ok(Self { robot, roles, h, order, options, history, predictor, cache: NewtonCache::empty(), t: t0 })
     }
 
     /// The robot model.
@@ -254,15 +293,10 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             b_vm: hq_m / h,
         };
 
-        // predictor: the polynomial through the last positions (degree 4 at most:
-        // higher degrees amplify the history's own errors)
-        let degree = (self.history.len - 1).min(4);
-        let w = bdf::extrapolation(degree);
-        let (mut q_a, mut q_m) = (SVector::<f64, N>::zeros(), SVector::<f64, M>::zeros());
-        for (j, weight) in w.iter().enumerate().take(degree + 1) {
-            q_a += past.back(j).q_a * *weight;
-            q_m += past.back(j).q_m * *weight;
-        }
+        // predictor: the polynomial through the last positions
+        let (degree, tried) = self.predictor.pair(self.history.len);
+        let (q_a, q_m) = past.extrapolate(degree);
+        let alternative = past.extrapolate(tried).0;
 
         // a failed step may leave a refreshed Newton matrix behind: it is only an
         // aid to the next iteration, not part of the solution
@@ -274,6 +308,10 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         if !u.iter().all(|v| v.is_finite()) || !finite(&x) {
             return Err(StepError::NotFinite { t, what: "solution" });
         }
+        if (x.q_a - alternative).amax() < (x.q_a - q_a).amax() {
+            self.predictor.degree = tried;
+        }
+        self.predictor.probe_higher = !self.predictor.probe_higher;
         self.history.push(x);
         self.t = t;
         Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations, refreshes: solved.refreshes })

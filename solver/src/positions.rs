@@ -114,8 +114,9 @@ pub struct NewtonSettings {
     /// keeps far starting guesses from jumping to another branch).
     pub max_step: f64,
     /// A kept matrix is refreshed when an iteration contracts by less than this,
-    /// or than four times the contraction a fresh matrix last achieved (at most
-    /// 0.5), whichever is larger; 0 refreshes it every iteration (full Newton).
+    /// or, in a step's first five iterations, than four times the contraction
+    /// a fresh matrix last achieved (at most 0.5), whichever is larger; 0
+    /// refreshes it every iteration (full Newton).
     pub refresh_contraction: f64,
 }
 
@@ -271,17 +272,19 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
                 cache.fresh_contraction = theta;
             }
             // slow with a kept matrix: rebuild it for the next iteration,
-            // unless a fresh one would not do clearly better
-            let limit = settings.refresh_contraction.max((4.0 * cache.fresh_contraction).min(0.5));
+            // unless a fresh one would not do clearly better (in the first
+            // iterations of a step; a step that drags on gets one anyway)
+            let lenient = (4.0 * cache.fresh_contraction).min(0.5);
+            let limit = if iterations <= 5 { settings.refresh_contraction.max(lenient) } else { settings.refresh_contraction };
             if theta >= limit && !fresh {
                 cache.inverse = None;
             }
             converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance;
-            // no longer contracting below the tolerance, or at the rounding
-            // floor (the residual's own rounding through the matrix, a few
-            // times that of the positions): a tolerance asked for below the
-            // floor gets the floor, not a failure
-            converged |= theta >= 0.5 && size <= tolerance.max(16.0 * rounding);
+            // contracting slowly below the tolerance, or at the rounding floor
+            // (the residual's own rounding through the matrix, a few times
+            // that of the positions, where the steps jitter): a tolerance
+            // asked for below the floor gets the floor, not a failure
+            converged |= theta >= 0.1 && size <= tolerance.max(16.0 * rounding);
         }
         if converged && size <= settings.max_step {
             break;
