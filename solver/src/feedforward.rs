@@ -416,3 +416,24 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         Ok(ffw)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_predictor_degree_stays_within_the_history_and_one_to_six() {
+        let at = |degree, probe_higher| PredictorDegree { degree, probe_higher };
+        // a history of one state: the constant extrapolation only
+        assert_eq!(at(4, true).pair(1), (0, 0));
+        assert_eq!(at(4, false).pair(1), (0, 0));
+        // short histories cap the degree; the tried one is a neighbour
+        assert_eq!(at(4, true).pair(3), (2, 2));
+        assert_eq!(at(4, false).pair(3), (2, 1));
+        assert_eq!(at(4, true).pair(HISTORY), (4, 5));
+        assert_eq!(at(4, false).pair(HISTORY), (4, 3));
+        // the ends: never above MAX_ORDER, never below 1 once there is a line
+        assert_eq!(at(MAX_ORDER, true).pair(HISTORY), (MAX_ORDER, MAX_ORDER));
+        assert_eq!(at(1, false).pair(HISTORY), (1, 1));
+    }
+}
