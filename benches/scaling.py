@@ -9,9 +9,9 @@ release build time of the robot's crate, and the feedforward step time
 (`flexdae bench`, BDF 1, h = 0.5 ms) over the whole circle (800 steps), or,
 for a chain that is not minimum phase (its internal motion diverges with the
 tool on the path, so Newton gives up), over its first 10 steps; the table says
-which (none: it fails within 10 steps), and the zero-dynamics pole with the largest real part at the start
-(`flexdae zeros`: positive means not minimum phase). The table goes to stdout
-and OUT/scaling.json.
+which (none: it fails within 10 steps), and the zero-dynamics pole with the
+largest real part at the start (`flexdae zeros`: positive means not minimum
+phase). The table goes to stdout and OUT/scaling.json.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 use crate::robot::resolve;
 use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
-use flexdae_sim::analysis::zero_dynamics;
+use flexdae_sim::analysis::{frequency_hz, zero_dynamics};
 use flexdae_solver::{Options, Solution, Startup, initial_state_at_rest, solve_trajectory};
 use nalgebra::SVector;
 use std::fmt::Write as _;
@@ -159,7 +159,7 @@ fn zero_dynamics_note<const N: usize, const M: usize, R: Model<N, M>>(robot: &R,
                 "; the zero dynamics there are unstable (pole at {:+.4} 1/s, {:.1} Hz): the robot is not minimum phase on this path \
                  and has no causal feedforward (see flexdae zeros)",
                 p.re,
-                p.im.abs() / (2.0 * std::f64::consts::PI)
+                frequency_hz(p)
             ),
             _ => String::new(),
         },

@@ -4,7 +4,7 @@
 use crate::robot::resolve;
 use flexdae_model::Model;
 use flexdae_robots::RobotVisitor;
-use flexdae_sim::analysis::zero_dynamics;
+use flexdae_sim::analysis::{frequency_hz, zero_dynamics};
 use flexdae_sim::scenario::{Scenario, scenario};
 use flexdae_solver::{Feedforward, Options};
 use nalgebra::{Complex, SVector};
@@ -26,13 +26,9 @@ struct Zeros<'a> {
 
 /// The pole with the largest real part and the list of unstable ones.
 fn summary(t: f64, poles: &[Complex<f64>]) -> Value {
-    let hz = |p: &Complex<f64>| p.im.abs() / (2.0 * std::f64::consts::PI);
-    let worst = poles.first().map_or(Value::Null, |p| json!({"real_per_s": p.re, "frequency_hz": hz(p)}));
-    let unstable: Vec<Value> = poles
-        .iter()
-        .filter(|p| p.re > 0.0 && p.im >= 0.0)
-        .map(|p| json!({"real_per_s": p.re, "frequency_hz": hz(p)}))
-        .collect();
+    let pole = |p: &Complex<f64>| json!({"real_per_s": p.re, "frequency_hz": frequency_hz(p)});
+    let worst = poles.first().map_or(Value::Null, pole);
+    let unstable: Vec<Value> = poles.iter().filter(|p| p.re > 0.0 && p.im >= 0.0).map(pole).collect();
     json!({"t": t, "worst": worst, "unstable": unstable})
 }
 

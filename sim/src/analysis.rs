@@ -135,14 +135,11 @@ pub fn zero_dynamics<const N: usize, const M: usize, R: Model<N, M>>(
     let a2 = project(&robot.mass_matrix(&x.q_a));
     let a1 = project(&jac.dv_a);
     let a0 = project(&jac.dq_a);
-    let lu = a2.clone().lu();
-    let singular = a2.norm() == 0.0 || {
-        let svd = a2.svd(false, false);
-        svd.singular_values.min() <= 1e-12 * svd.singular_values.max()
-    };
-    if singular {
+    let sizes = a2.clone().svd(false, false).singular_values;
+    if sizes.min() <= 1e-12 * sizes.max() {
         return Err(ZeroDynamicsError::RelativeDegree);
     }
+    let lu = a2.lu();
     let (Some(k), Some(d)) = (lu.solve(&a0), lu.solve(&a1)) else { return Err(ZeroDynamicsError::RelativeDegree) };
     let companion = DMatrix::from_fn(2 * free, 2 * free, |i, j| match (i < free, j < free) {
         (true, true) => 0.0,
@@ -154,4 +151,9 @@ pub fn zero_dynamics<const N: usize, const M: usize, R: Model<N, M>>(
     let mut poles: Vec<_> = schur.complex_eigenvalues().iter().copied().collect();
     poles.sort_by(|a, b| b.re.total_cmp(&a.re));
     Ok(poles)
+}
+
+/// The oscillation frequency (Hz) of a pole in 1/s.
+pub fn frequency_hz(pole: &nalgebra::Complex<f64>) -> f64 {
+    pole.im.abs() / (2.0 * std::f64::consts::PI)
 }

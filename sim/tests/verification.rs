@@ -5,7 +5,7 @@
 use flexdae_model::{Model, State};
 use flexdae_planar5dof::Planar5dof;
 use flexdae_planar5dof_fj::Planar5dofFj;
-use flexdae_sim::analysis::zero_dynamics;
+use flexdae_sim::analysis::{frequency_hz, zero_dynamics};
 use flexdae_sim::hold::Hold;
 use flexdae_sim::path::{CirclePath, OutputMap};
 use flexdae_sim::plant::Accuracy;
@@ -282,7 +282,7 @@ fn the_elastic_dof_rings_at_the_zero_dynamics_pole_after_the_motion() {
     let period = 1.0 / frequency;
     let (early, late) = (end + 0.2, end + watch - period);
     let decay = (peak(late, late + period) / peak(early, early + period)).ln() / (late - early);
-    let expected_hz = pole.im.abs() / (2.0 * std::f64::consts::PI);
+    let expected_hz = frequency_hz(&pole);
     println!("{frequency:.4} Hz vs {expected_hz:.4} Hz, decay {decay:.4} vs {:.4} 1/s over {periods} periods", pole.re);
     assert!(periods >= 8.0, "{periods} periods");
     assert!((frequency / expected_hz - 1.0).abs() < 5e-3, "rings at {frequency:.4} Hz, pole at {expected_hz:.4} Hz");

@@ -296,7 +296,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         // predictor: the polynomial through the last positions
         let (degree, tried) = self.predictor.pair(self.history.len);
         let (q_a, q_m) = past.extrapolate(degree);
-        let alternative = past.extrapolate(tried).0;
+        let alternative = (tried != degree).then(|| past.extrapolate(tried).0);
 
         // a failed step may leave a refreshed Newton matrix behind: it is only an
         // aid to the next iteration, not part of the solution
@@ -308,7 +308,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         if !u.iter().all(|v| v.is_finite()) || !finite(&x) {
             return Err(StepError::NotFinite { t, what: "solution" });
         }
-        if (x.q_a - alternative).amax() < (x.q_a - q_a).amax() {
+        if let Some(alternative) = alternative
+            && (x.q_a - alternative).amax() < (x.q_a - q_a).amax()
+        {
             self.predictor.degree = tried;
         }
         self.predictor.probe_higher = !self.predictor.probe_higher;
