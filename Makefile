@@ -59,7 +59,7 @@ bench:
 # same trajectory; prints both times (alternating rounds), the ratios and how
 # far the torques differ.
 SPEC ?= robot-specs/planar5dof.yaml
-TOL ?= 1e-12
+TOL ?= 1e-16
 bench-peer: venv
 	cargo build --quiet --release -p flexdae
 	@mkdir -p out/peer

@@ -17,7 +17,7 @@ pub struct Request<'a> {
     pub order: usize,
     pub steps: usize,
     pub repeats: usize,
-    /// Newton tolerance on the positions (relative to max(1, |q|)).
+    /// Newton tolerance on the positions (relative to max(1, |q|); 0: the rounding floor).
     pub tolerance: f64,
     /// Where to write the reference, start state, parameters and torques, for
     /// a peer implementation to run the same trajectory.
@@ -131,6 +131,9 @@ fn write_exchange<const N: usize, const M: usize, R: Model<N, M>>(
 pub fn run(request: &Request<'_>) -> Result<String, String> {
     if !(request.h.is_finite() && request.h > 0.0) || request.steps == 0 || request.repeats == 0 {
         return Err("--h, --steps and --repeats must be positive".into());
+    }
+    if !(request.tolerance.is_finite() && request.tolerance >= 0.0) {
+        return Err(format!("--tolerance must be a number >= 0 (got {})", request.tolerance));
     }
     let robot = resolve(request.spec)?;
     robot.visit(Bench { request })

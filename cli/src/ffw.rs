@@ -79,6 +79,7 @@ pub struct Request<'a> {
     pub startup: Startup,
     pub guess: Option<Vec<f64>>,
     pub out: &'a Path,
+    pub tolerance: f64,
 }
 
 struct Solve<'a> {
@@ -113,7 +114,8 @@ impl RobotVisitor for Solve<'_> {
         let request = self.request;
         let z: Vec<SVector<f64, M>> = self.reference.z.iter().map(|v| SVector::from_column_slice(v)).collect();
         let x0 = rest_state(&robot, &z[0], &request.guess)?;
-        let options = Options { startup: request.startup, ..Options::default() };
+        let mut options = Options { startup: request.startup, ..Options::default() };
+        options.newton.tolerance = request.tolerance;
         let t0 = self.reference.t[0];
         let result = solve_trajectory(robot.clone(), request.h, request.order, x0, t0, &z, options).map_err(|e| e.to_string())?;
         let write = |solution: &Solution<N, M>| {
@@ -175,6 +177,9 @@ pub fn run(request: &Request<'_>) -> Result<String, String> {
     }
     if !(1..=flexdae_solver::bdf::MAX_ORDER).contains(&request.order) {
         return Err(format!("--order must be 1 to {} (got {})", flexdae_solver::bdf::MAX_ORDER, request.order));
+    }
+    if !(request.tolerance.is_finite() && request.tolerance >= 0.0) {
+        return Err(format!("--tolerance must be a number >= 0 (got {})", request.tolerance));
     }
     let reference = read_reference(request.reference, robot.info, request.h)?;
     robot.visit(Solve { request, reference })

@@ -56,6 +56,10 @@ enum Command {
         /// Output CSV: t,u1..uM,qa1..qaN,qm1..qmM,va1..vaN,vm1..vmM.
         #[arg(long)]
         out: PathBuf,
+        /// Newton tolerance on the positions, relative to max(1, |q|); 0 iterates
+        /// to the rounding floor (the torque holds their fourth difference).
+        #[arg(long, default_value_t = flexdae_solver::Options::default().newton.tolerance)]
+        tolerance: f64,
     },
     /// Time the feedforward step over a circle like the paper's (JSON to stdout).
     Bench {
@@ -77,7 +81,7 @@ enum Command {
         /// Also write the reference, start state, parameters and torques here.
         #[arg(long)]
         export: Option<PathBuf>,
-        /// Newton tolerance on the positions, relative to max(1, |q|).
+        /// Newton tolerance on the positions, relative to max(1, |q|); 0: the rounding floor.
         #[arg(long, default_value_t = flexdae_solver::Options::default().newton.tolerance)]
         tolerance: f64,
     },
@@ -122,7 +126,7 @@ fn main() -> ExitCode {
             bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref() })
         }
         Command::Zeros { spec, h, steps, every } => zeros::run(&zeros::Request { spec: &spec, h, steps, every }),
-        Command::Ffw { spec, reference, h, order, startup, initial_configuration, out } => ffw::run(&ffw::Request {
+        Command::Ffw { spec, reference, h, order, startup, initial_configuration, out, tolerance } => ffw::run(&ffw::Request {
             spec: &spec,
             reference: &reference,
             h,
@@ -133,6 +137,7 @@ fn main() -> ExitCode {
             },
             guess: initial_configuration,
             out: &out,
+            tolerance,
         }),
     };
     match result {

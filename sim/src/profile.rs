@@ -44,13 +44,24 @@ impl PolynomialStep {
 impl Motion for PolynomialStep {
     fn at(&self, t: f64) -> [f64; 5] {
         let tau = (t / self.time).clamp(0.0, 1.0);
+        // p(tau) = 1 - p(1 - tau): near the end the terms of p cancel to 1 and
+        // lose digits that its fourth derivative would amplify, so the second
+        // half is the first half mirrored
+        let (x, mirrored) = if tau > 0.5 { (1.0 - tau, true) } else { (tau, false) };
         let mut out = [0.0; 5];
         for (k, slot) in out.iter_mut().enumerate() {
-            let mut value = 0.0;
-            for (power, coefficient) in self.coefficients.iter().enumerate().skip(k) {
+            // Horner on the k-th derivative's coefficients
+            let value = self.coefficients.iter().enumerate().skip(k).rev().fold(0.0, |acc, (power, coefficient)| {
                 let falling: f64 = (0..k).map(|i| (power - i) as f64).product();
-                value += coefficient * falling * tau.powi((power - k) as i32);
-            }
+                acc * x + coefficient * falling
+            });
+            // d^k/dtau^k [1 - p(1 - tau)] = -(-1)^k p^(k)(1 - tau)
+            let value = match (mirrored, k) {
+                (false, _) => value,
+                (true, 0) => 1.0 - value,
+                (true, k) if k % 2 == 0 => -value,
+                (true, _) => value,
+            };
             *slot = self.distance * value / self.time.powi(k as i32);
         }
         out
@@ -202,6 +213,20 @@ mod tests {
             for k in 0..4 {
                 assert!(((b[k] - a[k]) / (2.0 * h) - s[k + 1]).abs() < 1e-5 * (1.0 + s[k + 1].abs()), "t={t} k={k}");
             }
+        }
+    }
+
+    #[test]
+    fn polynomial_step_keeps_its_digits_near_the_end() {
+        // the torque holds the reference's fourth difference: at the end, where
+        // the terms of p sum to 1, the second difference must still match s''
+        // to rounding (the plain power sum of the degree-13 step missed by 1e-12)
+        let p = PolynomialStep::new(2.0 * std::f64::consts::PI, 0.8, 6);
+        let h = 1.25e-4;
+        for t in [0.05, 0.4, 0.7, 0.79] {
+            let (a, s, b) = (p.at(t - h)[0], p.at(t), p.at(t + h)[0]);
+            let jitter = (a - 2.0 * s[0] + b - h * h * s[2] - h.powi(4) / 12.0 * s[4]).abs();
+            assert!(jitter < 1e-14, "t = {t}: second difference off by {jitter:.3e}");
         }
     }
 

@@ -29,7 +29,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Self {
-            newton: NewtonSettings { tolerance: 1e-12, max_iterations: 12, max_step: 0.5, refresh_contraction: 0.1 },
+            newton: NewtonSettings { tolerance: 0.0, max_iterations: 12, max_step: 0.5, refresh_contraction: 0.1 },
             startup: Startup::AtRest,
         }
     }

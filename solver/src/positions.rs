@@ -14,8 +14,9 @@
 //! iterations and steps, and each iteration costs one
 //! [`Model::newton_residual`]. The iteration stops once the estimated
 //! remaining error `theta / (1 - theta) |dq|` is below the tolerance, `theta`
-//! being the contraction of the last two steps: with a good predictor, two
-//! residual evaluations per sample.
+//! being the contraction of the last two steps, or once the steps stop
+//! shrinking at the positions' rounding floor: with a good predictor, two
+//! residual evaluations per sample even at the floor.
 
 use crate::linalg::Lu;
 use flexdae_model::{Model, NewtonSystem, State, Trig};
@@ -106,7 +107,12 @@ pub enum SolveFailure {
 /// Newton settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
-    /// Converged when the estimated error is below `tolerance * max(1, |q|_inf)`.
+    /// Converged when the estimated error is below `tolerance * max(1, |q|_inf)`
+    /// or at the positions' rounding floor, whichever is larger; 0 (the
+    /// feedforward's default) iterates to the floor. The motor torque holds
+    /// the fourth difference of the positions, so a position error `e` shows
+    /// in it amplified by about `J_m (M_a / k) (alpha_0 / h)^4`: at 0.125 ms,
+    /// 1e-12 rad left in the positions is 1e3 N m of torque on the paper's robot.
     pub tolerance: f64,
     /// Iteration limit per solve.
     pub max_iterations: usize,
@@ -192,6 +198,10 @@ pub(crate) struct Solved<const N: usize, const M: usize> {
     pub refreshes: usize,
 }
 
+/// Relative step size below which a fresh Newton matrix that no longer
+/// contracts is taken to be at the rounding floor of a badly conditioned robot.
+const ILL_CONDITIONED_FLOOR: f64 = 1e-12;
+
 /// Whether every entry is finite (a NaN or infinity makes the sum non-finite).
 fn finite<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> bool {
     v.sum().is_finite() || v.iter().all(|x| x.is_finite())
@@ -261,10 +271,11 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         }
         q_a -= step;
         last_step = step;
-        let tolerance = settings.tolerance * q_a.amax().max(1.0);
+        let scale = q_a.amax().max(1.0);
+        let tolerance = settings.tolerance * scale;
         // a step this small needs no estimate of what is left; nor one at the
         // rounding level of the positions, which iterating cannot shrink
-        let rounding = 8.0 * f64::EPSILON * q_a.amax().max(1.0);
+        let rounding = 8.0 * f64::EPSILON * scale;
         let mut converged = size <= (tolerance * 1e-2).max(rounding);
         if let Some(before) = previous {
             let theta = size / before;
@@ -279,12 +290,14 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             if theta >= limit && !fresh {
                 cache.inverse = None;
             }
-            converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance;
-            // contracting slowly below the tolerance, or at the rounding floor
-            // (the residual's own rounding through the matrix, a few times
-            // that of the positions, where the steps jitter): a tolerance
-            // asked for below the floor gets the floor, not a failure
-            converged |= theta >= 0.1 && size <= tolerance.max(16.0 * rounding);
+            converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance.max(rounding);
+            // at the rounding floor the steps jitter instead of shrinking (the
+            // residual's own rounding through the matrix, a few times that of
+            // the positions; on a badly conditioned robot a fresh matrix that
+            // no longer contracts says the same, higher up): a tolerance
+            // below the floor gets the floor, not a failure
+            let floor = if after_refresh { ILL_CONDITIONED_FLOOR * scale } else { 16.0 * rounding };
+            converged |= theta >= 0.5 && size <= floor;
         }
         if converged && size <= settings.max_step {
             break;
@@ -312,7 +325,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         if R::INFO.linear_gearboxes {
             break;
         }
-        if delta.amax() <= settings.tolerance * q_m.amax().max(1.0) {
+        if delta.amax() <= settings.tolerance.max(8.0 * f64::EPSILON) * q_m.amax().max(1.0) {
             break;
         }
         if motor_iteration + 1 == settings.max_iterations {
