@@ -1,6 +1,7 @@
 //! `flexdae ffw`: the feedforward of a sampled reference, CSV in and out.
 
 use crate::robot::resolve;
+use flexdae_inversion::{NoncausalOptions, solve_noncausal};
 use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{frequency_hz, zero_dynamics};
@@ -52,7 +53,7 @@ fn read_reference(path: &Path, info: &RobotInfo, h: f64) -> Result<Reference, St
     Ok(Reference { t, z })
 }
 
-fn solution_csv<const N: usize, const M: usize>(solution: &Solution<N, M>) -> String {
+fn solution_csv<const N: usize, const M: usize>(t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> String {
     let mut s = String::from("t");
     for (prefix, count) in [("u", M), ("qa", N), ("qm", M), ("va", N), ("vm", M)] {
         for i in 1..=count {
@@ -60,9 +61,9 @@ fn solution_csv<const N: usize, const M: usize>(solution: &Solution<N, M>) -> St
         }
     }
     s.push('\n');
-    for (k, x) in solution.states.iter().enumerate() {
-        let _ = write!(s, "{}", solution.t[k]);
-        for v in solution.u[k].iter().chain(x.q_a.iter()).chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()) {
+    for (k, x) in states.iter().enumerate() {
+        let _ = write!(s, "{}", t[k]);
+        for v in u[k].iter().chain(x.q_a.iter()).chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()) {
             let _ = write!(s, ",{v}");
         }
         s.push('\n');
@@ -80,6 +81,8 @@ pub struct Request<'a> {
     pub guess: Option<Vec<f64>>,
     pub out: &'a Path,
     pub tolerance: f64,
+    /// Stable inversion over the whole path instead of the causal steps.
+    pub noncausal: Option<NoncausalOptions>,
 }
 
 struct Solve<'a> {
@@ -114,12 +117,15 @@ impl RobotVisitor for Solve<'_> {
         let request = self.request;
         let z: Vec<SVector<f64, M>> = self.reference.z.iter().map(|v| SVector::from_column_slice(v)).collect();
         let x0 = rest_state(&robot, &z[0], &request.guess)?;
+        if let Some(options) = &request.noncausal {
+            return noncausal(&robot, request, &z, &x0, options);
+        }
         let mut options = Options { startup: request.startup, ..Options::default() };
         options.newton.tolerance = request.tolerance;
         let t0 = self.reference.t[0];
         let result = solve_trajectory(robot.clone(), request.h, request.order, x0, t0, &z, options).map_err(|e| e.to_string())?;
         let write = |solution: &Solution<N, M>| {
-            std::fs::write(request.out, solution_csv(solution)).map_err(|e| format!("{}: {e}", request.out.display()))
+            std::fs::write(request.out, solution_csv(&solution.t, &solution.u, &solution.states)).map_err(|e| format!("{}: {e}", request.out.display()))
         };
         match result {
             Ok(solution) => {
@@ -145,6 +151,29 @@ impl RobotVisitor for Solve<'_> {
             }
         }
     }
+}
+
+/// `flexdae ffw --noncausal`: the whole window at once.
+fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    request: &Request<'_>,
+    z: &[SVector<f64, M>],
+    x0: &State<N, M>,
+    options: &NoncausalOptions,
+) -> Result<String, String> {
+    let solution = solve_noncausal(robot, request.h, request.order, z, &x0.q_a, options).map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
+    std::fs::write(request.out, solution_csv(&solution.t, &solution.u, &solution.states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
+    let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
+    Ok(format!(
+        "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window, written to {}",
+        solution.t.len(),
+        solution.t[0],
+        solution.pre_actuation,
+        solution.post_actuation,
+        rates.join(", "),
+        solution.iterations,
+        request.out.display()
+    ))
 }
 
 /// Why a run may have failed, from the zero dynamics at its last solved

@@ -44,9 +44,9 @@ enum Command {
         /// Sample time, s.
         #[arg(long)]
         h: f64,
-        /// BDF order, 1 to 6.
-        #[arg(long, default_value_t = 1)]
-        order: usize,
+        /// BDF order, 1 to 6 (default: 1, or 4 with --noncausal).
+        #[arg(long)]
+        order: Option<usize>,
         /// How the BDF history starts: the robot at rest before t_0, or order ramp-up.
         #[arg(long, value_enum, default_value_t = StartupArg::AtRest)]
         startup: StartupArg,
@@ -60,6 +60,16 @@ enum Command {
         /// to the rounding floor (the torque holds their fourth difference).
         #[arg(long, default_value_t = flexdae_solver::Options::default().newton.tolerance)]
         tolerance: f64,
+        /// Stable inversion over the whole path (non-minimum-phase robots): rows
+        /// from -T_pre to t_end + T_post, the robot at rest before and after.
+        #[arg(long)]
+        noncausal: bool,
+        /// With --noncausal: pre-actuation time T_pre, s (default: from the unstable zero dynamics).
+        #[arg(long, requires = "noncausal")]
+        pre_actuation: Option<f64>,
+        /// With --noncausal: post-actuation time T_post, s (default: from the stable zero dynamics, at most 1 s).
+        #[arg(long, requires = "noncausal")]
+        post_actuation: Option<f64>,
     },
     /// Time the feedforward step over a circle like the paper's (JSON to stdout).
     Bench {
@@ -126,11 +136,12 @@ fn main() -> ExitCode {
             bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref() })
         }
         Command::Zeros { spec, h, steps, every } => zeros::run(&zeros::Request { spec: &spec, h, steps, every }),
-        Command::Ffw { spec, reference, h, order, startup, initial_configuration, out, tolerance } => ffw::run(&ffw::Request {
+        Command::Ffw { spec, reference, h, order, startup, initial_configuration, out, tolerance, noncausal, pre_actuation, post_actuation } => ffw::run(&ffw::Request {
             spec: &spec,
             reference: &reference,
             h,
-            order,
+            order: order.unwrap_or(if noncausal { 4 } else { 1 }),
+            noncausal: noncausal.then_some(flexdae_inversion::NoncausalOptions { pre_actuation, post_actuation, ..Default::default() }),
             startup: match startup {
                 StartupArg::AtRest => flexdae_solver::Startup::AtRest,
                 StartupArg::RampUp => flexdae_solver::Startup::RampUp,

@@ -134,3 +134,51 @@ fn a_failure_on_a_non_minimum_phase_path_says_so() {
     let message = String::from_utf8_lossy(&output.stderr);
     assert!(message.contains("t = ") && message.contains("zero dynamics there are unstable"), "{message}");
 }
+
+/// `--noncausal` on the non-minimum-phase spatial3r: a 20 mm move that the
+/// causal feedforward cannot follow; the rows start at rest at `-T_pre`.
+#[test]
+fn noncausal_inverts_a_non_minimum_phase_move() {
+    let dir = scratch("noncausal");
+    let bench = Command::new(env!("CARGO_BIN_EXE_flexdae"))
+        .args(["bench", "--spec"])
+        .arg(repo().join("robot-specs/spatial3r.yaml"))
+        .args(["--steps", "2", "--repeats", "1", "--export"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(bench.status.success(), "{}", String::from_utf8_lossy(&bench.stderr));
+    let text = std::fs::read_to_string(dir.join("reference.csv")).unwrap();
+    let start: Vec<f64> = text.lines().next().unwrap().split(',').skip(1).map(|v| v.parse().unwrap()).collect();
+    let mut reference = String::from("t,z1,z2,z3\n");
+    for k in 0..=400 {
+        let s = (k as f64 * 0.0005 / 0.15).min(1.0);
+        let p = s.powi(5) * (126.0 - 420.0 * s + 540.0 * s * s - 315.0 * s.powi(3) + 70.0 * s.powi(4));
+        reference += &format!("{:e},{:e},{:e},{:e}\n", k as f64 * 0.0005, start[0], start[1] + 0.02 * p, start[2] + 0.01 * p);
+    }
+    std::fs::write(dir.join("z.csv"), reference).unwrap();
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_flexdae"))
+            .args(["ffw", "--spec"])
+            .arg(repo().join("robot-specs/spatial3r.yaml"))
+            .arg("--reference")
+            .arg(dir.join("z.csv"))
+            .args(["--h", "0.0005", "--out"])
+            .arg(dir.join("out.csv"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert_eq!(run(&[]).status.code(), Some(2), "the causal feedforward should fail on this move");
+    let output = run(&["--noncausal", "--post-actuation", "0.05"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let message = String::from_utf8_lossy(&output.stdout);
+    assert!(message.contains("pre-actuation 0.1340 s") && message.contains("post-actuation 0.0500 s"), "{message}");
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    // 0.134 s before, 0.2 s of reference, 0.05 s after, at 0.5 ms
+    assert_eq!(rows.len(), 268 + 401 + 100);
+    assert!((rows[0][0] + 0.134).abs() < 1e-12 && (rows[rows.len() - 1][0] - 0.25).abs() < 1e-9);
+    // row 0 is the rest state: every speed zero
+    assert!(rows[0][1 + 3 + 8 + 3..].iter().all(|v| *v == 0.0), "{:?}", rows[0]);
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+}

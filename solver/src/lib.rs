@@ -26,5 +26,5 @@ mod trajectory;
 
 pub use feedforward::{Feedforward, MovingStartError, Options, Sample, SetupError, Startup, StepError};
 pub use initial::{InitialError, initial_state_at_rest};
-pub use positions::{NewtonSettings, SolveFailure};
+pub use positions::{NewtonSettings, RowRoles, SolveFailure};
 pub use trajectory::{Solution, TrajectoryError, solve_trajectory};

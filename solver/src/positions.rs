@@ -45,9 +45,12 @@ impl<const N: usize, const M: usize> Affine<N, M> {
     }
 }
 
-/// Which rows are which: the DOF index of each motor and the elastic DOFs.
+/// Which rows of the arm residual are which: the DOF each motor drives, and
+/// the elastic (unactuated) DOFs, whose rows with the output constraints fix
+/// the arm positions.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct RowRoles<const N: usize, const M: usize> {
+pub struct RowRoles<const N: usize, const M: usize> {
+    /// The DOF index of each motor.
     pub motor_dof: [usize; M],
     /// The first `N - M` entries are the elastic DOFs, in order.
     pub elastic_dof: [usize; N],
@@ -76,7 +79,8 @@ impl<const N: usize, const M: usize> RowRoles<N, M> {
         (count == N - M).then_some(Self { motor_dof, elastic_dof })
     }
 
-    fn elastic(&self) -> &[usize] {
+    /// The elastic DOFs, in order.
+    pub fn elastic(&self) -> &[usize] {
         &self.elastic_dof[..N - M]
     }
 }
@@ -230,6 +234,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     let mut fresh = false;
     let mut after_refresh = false;
     let mut last_step = SVector::<f64, N>::zeros();
+    let mut last_size = f64::INFINITY;
     let mut trig = Trig::of(&q_a);
     loop {
         if iterations == settings.max_iterations {
@@ -291,14 +296,18 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
                 cache.inverse = None;
             }
             converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance.max(rounding);
-            // at the rounding floor the steps jitter instead of shrinking (the
-            // residual's own rounding through the matrix, a few times that of
-            // the positions; on a badly conditioned robot a fresh matrix that
-            // no longer contracts says the same, higher up): a tolerance
-            // below the floor gets the floor, not a failure
-            let floor = if after_refresh { ILL_CONDITIONED_FLOOR * scale } else { 16.0 * rounding };
-            converged |= theta >= 0.5 && size <= floor;
+            // a badly conditioned robot's floor lies higher: there a fresh
+            // matrix that no longer contracts says the steps are rounding
+            converged |= after_refresh && theta >= 0.5 && size <= ILL_CONDITIONED_FLOOR * scale;
         }
+        // at the rounding floor the steps jitter instead of shrinking (the
+        // residual's own rounding through the matrix, a few times that of the
+        // positions): a tolerance below the floor gets the floor, not a
+        // failure (with a kept matrix from the step before; with a fresh
+        // one, from the last step whatever its matrix)
+        let before = previous.unwrap_or(last_size);
+        converged |= size >= 0.5 * before && size <= 16.0 * rounding;
+        last_size = size;
         if converged && size <= settings.max_step {
             break;
         }

@@ -1,0 +1,180 @@
+//! LU with partial pivoting of a banded matrix (LAPACK's `gbtrf` scheme),
+//! with a preference for given rows.
+//!
+//! The whole-horizon Newton matrix couples each sample only to the `2k`
+//! before it, so its entries lie within a band; with row interchanges the
+//! upper factor's band widens by the lower bandwidth, and the cost grows
+//! linearly with the number of samples. nalgebra has no banded solver.
+
+/// A square matrix of order `n` whose entry `(i, j)` is zero unless
+/// `-lower <= j - i <= upper`, stored by rows with room for the fill.
+#[derive(Debug, Clone)]
+pub struct Banded {
+    n: usize,
+    lower: usize,
+    upper: usize,
+    /// Row `i` holds columns `i - lower ..= i + lower + upper` (the fill).
+    width: usize,
+    data: Vec<f64>,
+    pivots: Vec<usize>,
+}
+
+/// A pivot from the preferred rows is kept when it is at least this fraction
+/// of its column's largest entry. The rows of later samples hold the BDF
+/// history weights, larger than the current sample's own: pivoting on them
+/// would run the recurrence backwards and amplify rounding.
+pub const PIVOT_THRESHOLD: f64 = 0.01;
+
+/// Why a factorisation failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SingularAt(pub usize);
+
+impl Banded {
+    /// A zero matrix of order `n` with the given bandwidths.
+    pub fn zeros(n: usize, lower: usize, upper: usize) -> Self {
+        let width = 2 * lower + upper + 1;
+        Self { n, lower, upper, width, data: vec![0.0; n * width], pivots: Vec::new() }
+    }
+
+    /// Order of the matrix.
+    pub fn order(&self) -> usize {
+        self.n
+    }
+
+    fn slot(&self, i: usize, j: usize) -> usize {
+        // column j of row i sits at offset j + lower - i
+        i * self.width + j + self.lower - i
+    }
+
+    /// Add `value` to entry `(i, j)`, which must lie within the band.
+    pub fn add(&mut self, i: usize, j: usize, value: f64) {
+        debug_assert!(j + self.lower >= i && j <= i + self.upper, "({i}, {j}) outside the band");
+        let s = self.slot(i, j);
+        self.data[s] += value;
+    }
+
+    fn at(&self, i: usize, j: usize) -> f64 {
+        self.data[self.slot(i, j)]
+    }
+
+    /// Factor in place with partial pivoting; `Err` names the first column
+    /// without a usable pivot.
+    pub fn factor(&mut self) -> Result<(), SingularAt> {
+        self.factor_preferring(|k| k)
+    }
+
+    /// Factor in place, taking the pivot of column `k` from rows `k ..=
+    /// preferred(k)` when one there is at least [`PIVOT_THRESHOLD`] of the
+    /// column's largest, else the largest.
+    pub fn factor_preferring(&mut self, preferred: impl Fn(usize) -> usize) -> Result<(), SingularAt> {
+        let scale = self.data.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if !scale.is_finite() || scale == 0.0 {
+            return Err(SingularAt(0));
+        }
+        let tiny = scale * f64::EPSILON;
+        self.pivots = vec![0; self.n];
+        for k in 0..self.n {
+            let last_row = (k + self.lower).min(self.n - 1);
+            let largest_in = |rows: std::ops::RangeInclusive<usize>| rows.fold(k, |p, i| if self.at(i, k).abs() > self.at(p, k).abs() { i } else { p });
+            let mut pivot = largest_in(k..=last_row);
+            let near = largest_in(k..=preferred(k).clamp(k, last_row));
+            if self.at(near, k).abs() >= PIVOT_THRESHOLD * self.at(pivot, k).abs() {
+                pivot = near;
+            }
+            if self.at(pivot, k).abs() <= tiny {
+                return Err(SingularAt(k));
+            }
+            self.pivots[k] = pivot;
+            let last_col = (k + self.lower + self.upper).min(self.n - 1);
+            if pivot != k {
+                for j in k..=last_col {
+                    let (a, b) = (self.slot(k, j), self.slot(pivot, j));
+                    self.data.swap(a, b);
+                }
+            }
+            let inverse = 1.0 / self.at(k, k);
+            for i in k + 1..=last_row {
+                let s = self.slot(i, k);
+                let factor = self.data[s] * inverse;
+                self.data[s] = factor;
+                if factor != 0.0 {
+                    let (row_k, row_i) = (self.slot(k, k + 1), self.slot(i, k + 1));
+                    for offset in 0..last_col - k {
+                        self.data[row_i + offset] -= factor * self.data[row_k + offset];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solve `A x = b` in place with the factors of [`Banded::factor`].
+    pub fn solve(&self, b: &mut [f64]) {
+        let n = self.n;
+        for k in 0..n {
+            b.swap(k, self.pivots[k]);
+            let last_row = (k + self.lower).min(n - 1);
+            let bk = b[k];
+            for (i, bi) in b.iter_mut().enumerate().take(last_row + 1).skip(k + 1) {
+                *bi -= self.at(i, k) * bk;
+            }
+        }
+        for k in (0..n).rev() {
+            let last_col = (k + self.lower + self.upper).min(n - 1);
+            let mut sum = b[k];
+            for (j, bj) in b.iter().enumerate().take(last_col + 1).skip(k + 1) {
+                sum -= self.at(k, j) * bj;
+            }
+            b[k] = sum / self.at(k, k);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// A random banded matrix that needs pivoting (zero diagonal entries).
+    fn example(n: usize, lower: usize, upper: usize) -> (Banded, DMatrix<f64>) {
+        let mut seed = 7_u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut banded = Banded::zeros(n, lower, upper);
+        let mut dense = DMatrix::zeros(n, n);
+        for i in 0..n {
+            for j in i.saturating_sub(lower)..=(i + upper).min(n - 1) {
+                let v = if i == j && i % 3 == 0 && lower > 0 { 0.0 } else { next() };
+                banded.add(i, j, v);
+                dense[(i, j)] = v;
+            }
+        }
+        (banded, dense)
+    }
+
+    #[test]
+    fn solves_like_a_dense_lu() {
+        for (n, lower, upper) in [(40, 5, 2), (33, 1, 7), (12, 11, 11), (25, 0, 3)] {
+            let (mut banded, dense) = example(n, lower, upper);
+            let x = DVector::from_fn(n, |i, _| (i as f64 * 0.37).sin());
+            let mut b: Vec<f64> = (&dense * &x).iter().copied().collect();
+            banded.factor().unwrap();
+            banded.solve(&mut b);
+            let error = (DVector::from_vec(b) - &x).amax();
+            assert!(error < 1e-10, "n={n} lower={lower} upper={upper}: error {error:.3e}");
+        }
+    }
+
+    #[test]
+    fn reports_a_singular_matrix() {
+        let mut m = Banded::zeros(4, 1, 1);
+        for i in 0..4 {
+            m.add(i, i, 1.0);
+        }
+        m.add(2, 2, -1.0);
+        m.add(2, 1, 0.0);
+        assert_eq!(m.factor(), Err(SingularAt(2)));
+    }
+}

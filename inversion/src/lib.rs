@@ -1,0 +1,301 @@
+//! Stable inversion: the feedforward of a non-minimum-phase elastic robot.
+//!
+//! When the zero dynamics are unstable, the causal BDF feedforward excites
+//! them and diverges. A bounded inverse still exists, but it is noncausal: the
+//! torque starts before the output moves (pre-actuation). Here the same BDF
+//! equations and generated functions as the causal solver are solved at every
+//! sample of an extended window `[-T_pre, t_end + T_post]` at once, the
+//! reference held at `Z(0)` before the path and at `Z(t_end)` after it, with
+//! the boundary conditions of stable inversion (Devasia, Chen & Paden 1996):
+//! the stable part of the internal dynamics is pinned at the start and the
+//! unstable part at the end, on the eigenspaces of the linearised BDF
+//! recurrence at the two rest states ([`boundary`]). The Newton matrix of the
+//! whole window is banded ([`banded`]); its cost grows linearly with the
+//! number of samples.
+//!
+//! A minimum-phase robot has no unstable part: the start pins everything, the
+//! system becomes lower triangular, and its solution is the causal one.
+
+#![deny(missing_docs)]
+
+pub mod banded;
+pub mod boundary;
+mod horizon;
+
+use boundary::{BoundaryError, RestBoundary};
+use flexdae_model::{Model, State};
+use flexdae_solver::{InitialError, RowRoles, bdf, initial_state_at_rest};
+use horizon::Horizon;
+use nalgebra::SVector;
+use std::fmt;
+
+/// Settings of the noncausal solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoncausalOptions {
+    /// Pre-actuation time `T_pre` (s); `None` chooses it from the unstable zero
+    /// dynamics at the start: `ln(1e10)` over the slowest growth rate.
+    pub pre_actuation: Option<f64>,
+    /// Post-actuation time `T_post` (s); `None` chooses it from the stable zero
+    /// dynamics at the end: `ln(1e3)` over the slowest decay rate, at most 1 s.
+    pub post_actuation: Option<f64>,
+    /// Newton iteration limit.
+    pub max_iterations: usize,
+}
+
+impl Default for NoncausalOptions {
+    fn default() -> Self {
+        Self { pre_actuation: None, post_actuation: None, max_iterations: 30 }
+    }
+}
+
+/// The feedforward over the window, one entry per sample `t_k = -T_pre + k h`.
+/// Entry 0 is the rest state at the start with its static torque.
+#[derive(Debug, Clone)]
+pub struct NoncausalSolution<const N: usize, const M: usize> {
+    /// Sample times (s), from `-T_pre` to `t_end + T_post`.
+    pub t: Vec<f64>,
+    /// Feedforward torques.
+    pub u: Vec<SVector<f64, M>>,
+    /// Solved states (motor positions and speeds are the controller's references).
+    pub states: Vec<State<N, M>>,
+    /// Pre-actuation time used (s).
+    pub pre_actuation: f64,
+    /// Post-actuation time used (s).
+    pub post_actuation: f64,
+    /// Unstable zero-dynamics growth rates at the start rest state (1/s).
+    pub unstable_rates: Vec<f64>,
+    /// Newton iterations over the whole window.
+    pub iterations: usize,
+    /// Largest `|Gamma(q_a) - Z|` over the window.
+    pub max_constraint_residual: f64,
+}
+
+/// Why the noncausal solve failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NoncausalError {
+    /// The sample time, order, reference or window is invalid.
+    Input(String),
+    /// No rest state at the path's start or end.
+    Rest(InitialError),
+    /// The boundary conditions at a rest state.
+    Boundary(BoundaryError),
+    /// The start and end rest states have different numbers of unstable roots.
+    UnstableCount {
+        /// At the start.
+        start: usize,
+        /// At the end.
+        end: usize,
+    },
+    /// The Newton matrix of the window is singular.
+    Singular {
+        /// Time of the sample where elimination broke down.
+        t: f64,
+    },
+    /// Newton did not converge.
+    NotConverged {
+        /// Iterations spent.
+        iterations: usize,
+        /// Largest position change of the last iteration.
+        step: f64,
+    },
+    /// A model evaluation gave NaN or infinity.
+    NotFinite {
+        /// Iterations spent.
+        iterations: usize,
+    },
+}
+
+impl fmt::Display for NoncausalError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Input(why) => write!(f, "{why}"),
+            Self::Rest(e) => write!(f, "rest state: {e}"),
+            Self::Boundary(e) => write!(f, "boundary conditions: {e}"),
+            Self::UnstableCount { start, end } => write!(
+                f,
+                "the zero dynamics have {start} unstable roots at the start and {end} at the end: no stable inversion between them"
+            ),
+            Self::Singular { t } => write!(f, "singular Newton matrix of the window near t = {t:.6} s"),
+            Self::NotConverged { iterations, step } => {
+                write!(f, "Newton did not converge in {iterations} iterations over the window (last step {step:.3e})")
+            }
+            Self::NotFinite { iterations } => write!(f, "the model is not finite along the window (iteration {iterations})"),
+        }
+    }
+}
+
+impl std::error::Error for NoncausalError {}
+
+/// A step at least this fraction of the one before has stopped contracting
+/// (the kept Jacobian contracts by about 1e-3 per iteration).
+const STAGNATION: f64 = 0.3;
+
+/// Largest relative step taken for rounding noise when it stops contracting.
+const NOISE_CEILING: f64 = 1e-9;
+
+/// BDF weights: positions to velocities (`k + 1`) and, applied twice, to accelerations (`2k + 1`).
+fn weights(order: usize) -> (Vec<f64>, Vec<f64>) {
+    let alpha: Vec<f64> = bdf::coefficients(order)[..=order].to_vec();
+    let mut beta = vec![0.0; 2 * order + 1];
+    for (i, a) in alpha.iter().enumerate() {
+        for (j, b) in alpha.iter().enumerate() {
+            beta[i + j] += a * b;
+        }
+    }
+    (alpha, beta)
+}
+
+/// Whole samples covering `seconds` at `h`.
+fn samples(seconds: f64, h: f64) -> usize {
+    (seconds / h - 1e-9).ceil().max(0.0) as usize
+}
+
+/// The stable-inversion feedforward of the reference `z[k] = Z(k h)`, `k =
+/// 0..`, for a robot resting before and after it (its rest states on the
+/// branch of `guess`), with BDF order `order`.
+pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    h: f64,
+    order: usize,
+    z: &[SVector<f64, M>],
+    guess: &SVector<f64, N>,
+    options: &NoncausalOptions,
+) -> Result<NoncausalSolution<N, M>, NoncausalError> {
+    if !(h.is_finite() && h > 0.0 && (1..=bdf::MAX_ORDER).contains(&order)) || z.len() < 2 {
+        return Err(NoncausalError::Input(format!("need h > 0, order 1 to {}, and two samples or more", bdf::MAX_ORDER)));
+    }
+    if let Some(k) = z.iter().position(|v| !v.iter().all(|x| x.is_finite())) {
+        return Err(NoncausalError::Input(format!("the reference at t = {} s is not finite", k as f64 * h)));
+    }
+    let roles = RowRoles::of::<R>().ok_or(NoncausalError::Rest(InitialError::Structure))?;
+    let (alpha, beta) = weights(order);
+    let first = initial_state_at_rest(robot, &z[0], guess).map_err(NoncausalError::Rest)?;
+    let last = initial_state_at_rest(robot, &z[z.len() - 1], &first.q_a).map_err(NoncausalError::Rest)?;
+    let boundary = |x: &State<N, M>, zk| RestBoundary::at_rest(robot, &roles, x, zk, h, &alpha, &beta).map_err(NoncausalError::Boundary);
+    let (start, end) = (boundary(&first, &z[0])?, boundary(&last, &z[z.len() - 1])?);
+    if start.unstable() != end.unstable() {
+        return Err(NoncausalError::UnstableCount { start: start.unstable(), end: end.unstable() });
+    }
+    let pre = match options.pre_actuation {
+        Some(t) => t,
+        None => start.unstable_rates.first().map_or(0.0, |rate| 1e10_f64.ln() / rate),
+    };
+    let post = match options.post_actuation {
+        Some(t) => t,
+        None => end.stable_rates.first().map_or(0.0, |rate| (1e3_f64.ln() / rate).min(1.0)),
+    };
+    if !(pre.is_finite() && pre >= 0.0 && post.is_finite() && post >= 0.0) {
+        return Err(NoncausalError::Input(format!("pre- and post-actuation must be >= 0 (got {pre}, {post})")));
+    }
+    let (n_pre, n_post) = (samples(pre, h), samples(post, h));
+    let depth = beta.len() - 1;
+    // window samples: history (the last of which is t = -T_pre), pre, path, post
+    let held_start = depth - 1 + n_pre;
+    let window: Vec<SVector<f64, M>> = (0..held_start).map(|_| z[0]).chain(z.iter().copied()).chain((0..n_post).map(|_| z[z.len() - 1])).collect();
+    let unstable_rates = start.unstable_rates.clone();
+    let t0 = -(n_pre as f64) * h;
+    let mut horizon = Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0 };
+    let (q, iterations) = solve_positions(&mut horizon, &first, options.max_iterations)?;
+    let mut solution = complete(&horizon, &q, &first, t0, n_pre as f64 * h, n_post as f64 * h, unstable_rates);
+    solution.iterations = iterations;
+    Ok(solution)
+}
+
+/// Newton over the window from the quasi-static guess: the rest state of
+/// every sample's reference.
+fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
+    horizon: &mut Horizon<'_, R, N, M>,
+    first: &State<N, M>,
+    max_iterations: usize,
+) -> Result<(Vec<SVector<f64, N>>, usize), NoncausalError> {
+    let mut q = Vec::with_capacity(horizon.z.len());
+    let mut previous = first.q_a;
+    for zk in &horizon.z {
+        previous = initial_state_at_rest(horizon.robot, zk, &previous).map_err(NoncausalError::Rest)?.q_a;
+        q.push(previous);
+    }
+    let mut last_step = f64::INFINITY;
+    for iteration in 1..=max_iterations {
+        let (mut f, matrix) = horizon.evaluate(&q, true);
+        if !f.iter().all(|v| v.is_finite()) {
+            return Err(NoncausalError::NotFinite { iterations: iteration });
+        }
+        let Some(mut matrix) = matrix else { return Err(NoncausalError::NotFinite { iterations: iteration }) };
+        matrix.factor_preferring(|k| horizon.last_row_of_sample(k / N)).map_err(|at| NoncausalError::Singular { t: horizon.time_of(at.0 / N) })?;
+        matrix.solve(&mut f);
+        let size = f.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if !size.is_finite() {
+            return Err(NoncausalError::NotFinite { iterations: iteration });
+        }
+        let damping = if size > 0.5 { 0.5 / size } else { 1.0 };
+        for (n, qn) in q.iter_mut().enumerate() {
+            for i in 0..N {
+                qn[i] -= damping * f[n * N + i];
+            }
+        }
+        let scale = q.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
+        let floor = 16.0 * 8.0 * f64::EPSILON * scale;
+        // converged at the rounding floor, or where the steps stop shrinking:
+        // the residual's rounding through the inverse of the whole window
+        // (1e-12 rad on the paper's robot at BDF 4, where the causal solve
+        // leaves the same)
+        if size <= floor || (size >= STAGNATION * last_step && size <= NOISE_CEILING * scale) {
+            return Ok((q, iteration));
+        }
+        last_step = size;
+    }
+    Err(NoncausalError::NotConverged { iterations: max_iterations, step: last_step })
+}
+
+/// Motor positions from the actuated rows, sample by sample (a stable first-order
+/// recurrence through the gearbox dampers), then the torques.
+fn complete<R: Model<N, M>, const N: usize, const M: usize>(
+    horizon: &Horizon<'_, R, N, M>,
+    q: &[SVector<f64, N>],
+    first: &State<N, M>,
+    t0: f64,
+    pre: f64,
+    post: f64,
+    unstable_rates: Vec<f64>,
+) -> NoncausalSolution<N, M> {
+    let (robot, h, depth) = (horizon.robot, horizon.h, horizon.history());
+    let alpha = &horizon.alpha;
+    let c_v = alpha[0] / h;
+    let mut q_m = vec![first.q_m; q.len()];
+    let mut v_m = vec![SVector::<f64, M>::zeros(); q.len()];
+    let mut solution = NoncausalSolution {
+        t: vec![t0],
+        u: vec![robot.motor_torque(first, &SVector::zeros())],
+        states: vec![*first],
+        pre_actuation: pre,
+        post_actuation: post,
+        unstable_rates,
+        iterations: 0,
+        max_constraint_residual: 0.0,
+    };
+    for n in depth..q.len() {
+        let (mut x, a) = horizon.motion(q, n);
+        let history_m: SVector<f64, M> = (1..alpha.len()).fold(SVector::zeros(), |s, i| s + q_m[n - i] * alpha[i]) / h;
+        x.q_m = q_m[n - 1];
+        for _ in 0..8 {
+            x.v_m = x.q_m * c_v + history_m;
+            let system = robot.newton_system(&x, &a, c_v, 0.0, &horizon.z[n], &flexdae_model::Trig::of(&x.q_a));
+            let r = SVector::<f64, M>::from_fn(|j, _| system.r[horizon.roles.motor_dof[j]]);
+            let delta = r.component_div(&system.motor_slopes);
+            x.q_m -= delta;
+            if R::INFO.linear_gearboxes || delta.amax() <= 8.0 * f64::EPSILON * x.q_m.amax().max(1.0) {
+                break;
+            }
+        }
+        x.v_m = x.q_m * c_v + history_m;
+        q_m[n] = x.q_m;
+        v_m[n] = x.v_m;
+        let a_m = (1..alpha.len()).fold(x.v_m * alpha[0], |s, i| s + v_m[n - i] * alpha[i]) / h;
+        let error = (robot.output(&x.q_a) - horizon.z[n]).amax();
+        solution.max_constraint_residual = solution.max_constraint_residual.max(error);
+        solution.t.push(t0 + (n + 1 - depth) as f64 * h);
+        solution.u.push(robot.motor_torque(&x, &a_m));
+        solution.states.push(x);
+    }
+    solution
+}
