@@ -89,25 +89,31 @@ fn a_reference_off_the_sample_grid_is_refused() {
     assert!(String::from_utf8_lossy(&bad_order.stderr).contains("--order must be 1 to 6"));
 }
 
+/// The first `steps` samples `t, z1, z2, z3` of the benchmark circle for
+/// spatial3r, as `flexdae bench --export` writes them into `dir`.
+fn spatial3r_circle(dir: &Path, steps: usize) -> Vec<Vec<f64>> {
+    let bench = Command::new(env!("CARGO_BIN_EXE_flexdae"))
+        .args(["bench", "--spec"])
+        .arg(repo().join("robot-specs/spatial3r.yaml"))
+        .args(["--steps", &steps.to_string(), "--repeats", "1", "--export"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(bench.status.success(), "{}", String::from_utf8_lossy(&bench.stderr));
+    std::fs::read_to_string(dir.join("reference.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
 /// A non-minimum-phase robot's failure names the unstable zero dynamics: the
 /// start of the benchmark circle for spatial3r (what `flexdae bench --export`
 /// writes), continued at its last velocity until the feedforward diverges.
 #[test]
 fn a_failure_on_a_non_minimum_phase_path_says_so() {
     let dir = scratch("nmp");
-    let bench = Command::new(env!("CARGO_BIN_EXE_flexdae"))
-        .args(["bench", "--spec"])
-        .arg(repo().join("robot-specs/spatial3r.yaml"))
-        .args(["--steps", "20", "--repeats", "1", "--export"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(bench.status.success(), "{}", String::from_utf8_lossy(&bench.stderr));
-    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("reference.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let rows = spatial3r_circle(&dir, 20);
     let (last, before) = (&rows[rows.len() - 1], &rows[rows.len() - 2]);
     let mut reference = String::from("t,z1,z2,z3\n");
     for k in 0..rows.len() + 100 {
@@ -140,16 +146,7 @@ fn a_failure_on_a_non_minimum_phase_path_says_so() {
 #[test]
 fn noncausal_inverts_a_non_minimum_phase_move() {
     let dir = scratch("noncausal");
-    let bench = Command::new(env!("CARGO_BIN_EXE_flexdae"))
-        .args(["bench", "--spec"])
-        .arg(repo().join("robot-specs/spatial3r.yaml"))
-        .args(["--steps", "2", "--repeats", "1", "--export"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(bench.status.success(), "{}", String::from_utf8_lossy(&bench.stderr));
-    let text = std::fs::read_to_string(dir.join("reference.csv")).unwrap();
-    let start: Vec<f64> = text.lines().next().unwrap().split(',').skip(1).map(|v| v.parse().unwrap()).collect();
+    let start = spatial3r_circle(&dir, 2)[0][1..].to_vec();
     let mut reference = String::from("t,z1,z2,z3\n");
     for k in 0..=400 {
         let s = (k as f64 * 0.0005 / 0.15).min(1.0);
