@@ -75,13 +75,12 @@ fn a_small_move_matches_the_frequency_domain_inverse() {
     let rest: Vec<f64> = x0.q_a.iter().chain(x0.q_m.iter()).copied().collect();
     let [mass, damping, stiffness] = linearised(&robot, &rest);
     let c = robot.output_jacobian(&x0.q_a);
-    let mut spectra: Vec<Vec<Complex<f64>>> = (0..M)
-        .map(|i| (0..length).map(|k| Complex::new(direction[i] * bump(first + k as f64 * H), 0.0)).collect())
-        .collect();
+    // one column per output, one row per sample (then per frequency)
+    let mut spectra = DMatrix::from_fn(length, M, |k, i| Complex::new(direction[i] * bump(first + k as f64 * H), 0.0));
     let mut planner = FftPlanner::new();
     let (forward, inverse) = (planner.plan_fft_forward(length), planner.plan_fft_inverse(length));
-    for s in spectra.iter_mut() {
-        forward.process(s);
+    for mut column in spectra.column_iter_mut() {
+        forward.process(column.as_mut_slice());
     }
     for k in 0..length {
         // the motors are free (a rigid rotation about the base axis): at zero
@@ -92,21 +91,18 @@ fn a_small_move_matches_the_frequency_domain_inverse() {
         let solved = pencil.try_inverse().unwrap();
         // G = C P^-1 B: outputs from the motor rows' inputs
         let g = DMatrix::from_fn(M, M, |i, j| (0..N).map(|r| Complex::new(c[(i, r)], 0.0) * solved[(r, N + j)]).sum::<Complex<f64>>());
-        let zk = DVector::from_fn(M, |i, _| spectra[i][k]);
-        let uk = g.lu().solve(&zk).unwrap();
-        for i in 0..M {
-            spectra[i][k] = uk[i];
-        }
+        let uk = g.lu().solve(&spectra.row(k).transpose()).unwrap();
+        spectra.set_row(k, &uk.transpose());
     }
-    for s in spectra.iter_mut() {
-        inverse.process(s);
+    for mut column in spectra.column_iter_mut() {
+        inverse.process(column.as_mut_slice());
     }
 
     let (mut worst, mut scale) = (0.0_f64, 0.0_f64);
     for (t, u) in solution.t.iter().zip(&solution.u) {
         let k = ((t - first) / H).round() as usize;
         for i in 0..M {
-            let linear = u_static[i] + spectra[i][k].re / length as f64;
+            let linear = u_static[i] + spectra[(k, i)].re / length as f64;
             worst = worst.max((u[i] - linear).abs());
             scale = scale.max((u[i] - u_static[i]).abs());
         }
