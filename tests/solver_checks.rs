@@ -62,8 +62,10 @@ impl RobotVisitor for RestAndSteps {
 /// exists (paper, Sections III-B and X). In spatial3r the elastic bending of
 /// the upper arm about z nearly parallels the base's actuated z axis; with the
 /// tool held on its path the two turn against each other, growing about
-/// e^(450 t) (observed), until Newton gives up.
-const NON_MINIMUM_PHASE: &[&str] = &["spatial3r"];
+/// e^(450 t) (observed), until Newton gives up. industrial6's unstable zeros
+/// (+198 1/s at 360 Hz) move with the stiffness of the lower arm's torsion
+/// and the upper arm's sideways bending.
+const NON_MINIMUM_PHASE: &[&str] = &["spatial3r", "industrial6"];
 
 #[test]
 fn every_robot_rests_consistently_and_tracks_a_small_move() {

@@ -76,3 +76,19 @@ fn zero_dynamics_poles_make_the_rosenbrock_matrix_singular() {
         println!("{}: {poles} poles at {states} states", info.name);
     }
 }
+
+/// The decoupling matrix has full rank on the paper's robot at its start,
+/// and loses the radial direction (x) when the arm is stretched out along x.
+#[test]
+fn the_decoupling_rank_names_the_lost_output_direction() {
+    use flexdae_sim::analysis::{decoupling, lost_directions};
+    let robot = flexdae_planar5dof::Planar5dof::nominal();
+    let bent = State::<3, 2> { q_a: nalgebra::Vector3::new(0.0, 0.3, 0.0), ..State::zeros() };
+    let full = decoupling(&robot, &bent).unwrap();
+    assert_eq!(full.rank, 2, "{full:?}");
+    assert!(full.lost.is_empty());
+    let stretched = decoupling(&robot, &State::<3, 2>::zeros()).unwrap();
+    assert_eq!(stretched.rank, 1, "{stretched:?}");
+    let names = flexdae_planar5dof::Planar5dof::INFO.outputs;
+    assert_eq!(lost_directions(&stretched, names), "+1.000 x", "{stretched:?}");
+}

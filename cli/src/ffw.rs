@@ -4,7 +4,7 @@ use crate::robot::resolve;
 use flexdae_inversion::{NoncausalOptions, solve_noncausal};
 use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
-use flexdae_sim::analysis::{frequency_hz, zero_dynamics};
+use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
 use flexdae_solver::{Options, Solution, Startup, initial_state_at_rest, solve_trajectory};
 use nalgebra::SVector;
 use std::fmt::Write as _;
@@ -117,6 +117,7 @@ impl RobotVisitor for Solve<'_> {
         let request = self.request;
         let z: Vec<SVector<f64, M>> = self.reference.z.iter().map(|v| SVector::from_column_slice(v)).collect();
         let x0 = rest_state(&robot, &z[0], &request.guess)?;
+        check_decoupling(&robot, &x0, request.reference)?;
         if let Some(options) = &request.noncausal {
             return noncausal(&robot, request, &z, &x0, options);
         }
@@ -153,6 +154,25 @@ impl RobotVisitor for Solve<'_> {
     }
 }
 
+/// Refuse a robot whose motors cannot reach every output direction at the
+/// start (rank-deficient decoupling): no index-3 inverse exists, and Newton
+/// would only fail later.
+fn check_decoupling<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x0: &State<N, M>, reference: &Path) -> Result<(), String> {
+    match decoupling(robot, x0) {
+        Some(d) if d.rank < M => Err(format!(
+            "{}: at the start the decoupling matrix dGamma/dq_a M_a^-1 B has rank {} of {M} (scaled singular values {:?}): \
+             the motors cannot steer the output direction(s) {}, so the output cannot be inverted (elastic DOFs behind \
+             the last motor, or a singular configuration)",
+            reference.display(),
+            d.rank,
+            d.singular_values.iter().map(|s| format!("{s:.2e}")).collect::<Vec<_>>(),
+            lost_directions(&d, R::INFO.outputs)
+        )),
+        Some(_) => Ok(()),
+        None => Err(format!("{}: the arm inertia matrix is singular at the start", reference.display())),
+    }
+}
+
 /// `flexdae ffw --noncausal`: the whole window at once.
 fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
@@ -161,17 +181,20 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     x0: &State<N, M>,
     options: &NoncausalOptions,
 ) -> Result<String, String> {
+    let started = std::time::Instant::now();
     let solution = solve_noncausal(robot, request.h, request.order, z, &x0.q_a, options).map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
+    let seconds = started.elapsed().as_secs_f64();
     std::fs::write(request.out, solution_csv(&solution.t, &solution.u, &solution.states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
     Ok(format!(
-        "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window, written to {}",
+        "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window in {:.3} s, written to {}",
         solution.t.len(),
         solution.t[0],
         solution.pre_actuation,
         solution.post_actuation,
         rates.join(", "),
         solution.iterations,
+        seconds,
         request.out.display()
     ))
 }

@@ -17,6 +17,11 @@ pub struct Banded {
     width: usize,
     data: Vec<f64>,
     pivots: Vec<usize>,
+    /// The last column of each row of the upper factor that pivoting filled in.
+    row_end: Vec<usize>,
+    /// The lower factor by columns: entry `(k + 1 + i, k)` at `k * lower + i`
+    /// (contiguous for the forward substitution).
+    multipliers: Vec<f64>,
 }
 
 /// A pivot from the preferred rows is kept when it is at least this fraction
@@ -33,7 +38,7 @@ impl Banded {
     /// A zero matrix of order `n` with the given bandwidths.
     pub fn zeros(n: usize, lower: usize, upper: usize) -> Self {
         let width = 2 * lower + upper + 1;
-        Self { n, lower, upper, width, data: vec![0.0; n * width], pivots: Vec::new() }
+        Self { n, lower, upper, width, data: vec![0.0; n * width], pivots: Vec::new(), row_end: Vec::new(), multipliers: Vec::new() }
     }
 
     /// Order of the matrix.
@@ -73,6 +78,8 @@ impl Banded {
         }
         let tiny = scale * f64::EPSILON;
         self.pivots = vec![0; self.n];
+        self.row_end = (0..self.n).map(|i| (i + self.upper).min(self.n - 1)).collect();
+        self.multipliers = vec![0.0; self.n * self.lower];
         for k in 0..self.n {
             let last_row = (k + self.lower).min(self.n - 1);
             let largest_in = |rows: std::ops::RangeInclusive<usize>| rows.fold(k, |p, i| if self.at(i, k).abs() > self.at(p, k).abs() { i } else { p });
@@ -85,23 +92,26 @@ impl Banded {
                 return Err(SingularAt(k));
             }
             self.pivots[k] = pivot;
-            let last_col = (k + self.lower + self.upper).min(self.n - 1);
             if pivot != k {
-                for j in k..=last_col {
+                for j in k..=self.row_end[k].max(self.row_end[pivot]) {
                     let (a, b) = (self.slot(k, j), self.slot(pivot, j));
                     self.data.swap(a, b);
                 }
+                self.row_end.swap(k, pivot);
             }
+            let end = self.row_end[k];
             let inverse = 1.0 / self.at(k, k);
             for i in k + 1..=last_row {
                 let s = self.slot(i, k);
                 let factor = self.data[s] * inverse;
-                self.data[s] = factor;
+                self.data[s] = 0.0;
+                self.multipliers[k * self.lower + i - k - 1] = factor;
                 if factor != 0.0 {
                     let (row_k, row_i) = (self.slot(k, k + 1), self.slot(i, k + 1));
-                    for offset in 0..last_col - k {
+                    for offset in 0..end - k {
                         self.data[row_i + offset] -= factor * self.data[row_k + offset];
                     }
+                    self.row_end[i] = self.row_end[i].max(end);
                 }
             }
         }
@@ -113,19 +123,17 @@ impl Banded {
         let n = self.n;
         for k in 0..n {
             b.swap(k, self.pivots[k]);
-            let last_row = (k + self.lower).min(n - 1);
             let bk = b[k];
-            for (i, bi) in b.iter_mut().enumerate().take(last_row + 1).skip(k + 1) {
-                *bi -= self.at(i, k) * bk;
+            let below = self.lower.min(n - 1 - k);
+            let column = &self.multipliers[k * self.lower..k * self.lower + below];
+            for (bi, l) in b[k + 1..=k + below].iter_mut().zip(column) {
+                *bi -= l * bk;
             }
         }
         for k in (0..n).rev() {
-            let last_col = (k + self.lower + self.upper).min(n - 1);
-            let mut sum = b[k];
-            for (j, bj) in b.iter().enumerate().take(last_col + 1).skip(k + 1) {
-                sum -= self.at(k, j) * bj;
-            }
-            b[k] = sum / self.at(k, k);
+            let row = self.slot(k, k);
+            let sum: f64 = (k + 1..=self.row_end[k]).map(|j| self.data[row + j - k] * b[j]).sum();
+            b[k] = (b[k] - sum) / self.data[row];
         }
     }
 }

@@ -49,6 +49,8 @@ pub(crate) struct RestBoundary<const N: usize> {
     pub q_rest: SVector<f64, N>,
     /// Orthonormal basis of the null space of `dGamma/dq_a` (`N x f`).
     pub basis: DMatrix<f64>,
+    /// The arm's damping matrix (see [`damping`]).
+    pub damping: nalgebra::SMatrix<f64, N, N>,
     /// Rows that vanish on the unstable subspace: `rows X = 0` pins the stable part
     /// of the stacked history `X = [eta_n; eta_n-1; ..; eta_n-2k+1]`.
     pub stable_rows: DMatrix<f64>,
@@ -71,14 +73,19 @@ pub(crate) struct Pieces<const N: usize, const M: usize> {
     pub output_error: SVector<f64, M>,
 }
 
+/// The damping matrix `D` of the arm: the iteration matrix's slope in `c_v`.
+/// The spec's dampers are linear, so it is the same at every state.
+pub(crate) fn damping<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>, z: &SVector<f64, M>) -> nalgebra::SMatrix<f64, N, N> {
+    let (trig, a) = (Trig::of(&x.q_a), SVector::zeros());
+    robot.newton_system(x, &a, 1.0, 0.0, z, &trig).newton_matrix - robot.newton_system(x, &a, 0.0, 0.0, z, &trig).newton_matrix
+}
+
 impl<const N: usize, const M: usize> Pieces<N, M> {
-    pub fn at<R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>, z: &SVector<f64, M>) -> Self {
-        let trig = Trig::of(&x.q_a);
-        let still = robot.newton_system(x, a_a, 0.0, 0.0, z, &trig);
-        let damped = robot.newton_system(x, a_a, 1.0, 0.0, z, &trig);
+    pub fn at<R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>, z: &SVector<f64, M>, damping: &nalgebra::SMatrix<f64, N, N>) -> Self {
+        let still = robot.newton_system(x, a_a, 0.0, 0.0, z, &Trig::of(&x.q_a));
         Self {
             mass: robot.mass_matrix(&x.q_a),
-            damping: damped.newton_matrix - still.newton_matrix,
+            damping: *damping,
             stiffness: still.newton_matrix,
             dz_dq_a: still.dz_dq_a,
             residual: still.r,
@@ -152,13 +159,14 @@ impl<const N: usize> RestBoundary<N> {
         let free = N - M;
         let depth = beta.len() - 1;
         let dim = depth * free;
-        let pieces = Pieces::at(robot, x, &SVector::zeros(), z);
+        let damping = damping(robot, x, z);
+        let pieces = Pieces::at(robot, x, &SVector::zeros(), z, &damping);
         let c = DMatrix::from_fn(M, N, |i, j| pieces.dz_dq_a[(i, j)]);
         let basis = if free == 0 { DMatrix::zeros(N, 0) } else { null_space(&c, free).ok_or(BoundaryError::OutputRank)? };
         let q_rest = x.q_a;
         if free == 0 {
             let empty = DMatrix::zeros(0, 0);
-            return Ok(Self { q_rest, basis, stable_rows: empty.clone(), unstable_rows: empty, unstable_rates: Vec::new(), stable_rates: Vec::new() });
+            return Ok(Self { q_rest, basis, damping, stable_rows: empty.clone(), unstable_rows: empty, unstable_rates: Vec::new(), stable_rates: Vec::new() });
         }
         let reduced = |i: usize| {
             let b = pieces.block(beta[i] / (h * h), alpha.get(i).copied().unwrap_or(0.0) / h, i == 0);
@@ -183,6 +191,7 @@ impl<const N: usize> RestBoundary<N> {
         Ok(Self {
             q_rest,
             basis,
+            damping,
             stable_rows: row_basis(&stable_projector),
             unstable_rows: row_basis(&unstable_projector),
             unstable_rates,

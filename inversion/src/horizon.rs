@@ -10,7 +10,7 @@
 
 use crate::banded::Banded;
 use crate::boundary::{Pieces, RestBoundary};
-use flexdae_model::{Model, State};
+use flexdae_model::{Model, State, Trig};
 use flexdae_solver::RowRoles;
 use nalgebra::{DMatrix, SVector};
 
@@ -111,9 +111,14 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
         self.boundary_rows(q, &mut f, matrix.as_mut(), depth * M, depth - 1, true);
         for n in depth..self.z.len() {
             let (x, a) = self.motion(q, n);
-            let pieces = Pieces::at(self.robot, &x, &a, &self.z[n]);
             let row = self.row_of(n);
-            if let Some(m) = matrix.as_mut() {
+            let Some(m) = matrix.as_mut() else {
+                let (r, output_error) = self.robot.newton_residual(&x, &a, &self.z[n], &Trig::of(&x.q_a));
+                self.write_rows(&mut f, row, &r, &output_error, n);
+                continue;
+            };
+            let pieces = Pieces::at(self.robot, &x, &a, &self.z[n], &self.start.damping);
+            {
                 let lead = pieces.block(self.beta[0] / (self.h * self.h), self.alpha[0] / self.h, true);
                 for (r, &k) in self.roles.elastic().iter().enumerate() {
                     let scale = lead.row(k).amax();
@@ -133,16 +138,21 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
                     }
                 }
             }
-            for (r, &k) in self.roles.elastic().iter().enumerate() {
-                f[row + r] = pieces.residual[k] / self.scales[n][r];
-            }
-            for i in 0..M {
-                f[row + free + i] = pieces.output_error[i];
-            }
+            self.write_rows(&mut f, row, &pieces.residual, &pieces.output_error, n);
         }
         let last = self.z.len() - 1;
         self.boundary_rows(q, &mut f, matrix.as_mut(), size - self.end.unstable(), last, false);
         (f, matrix)
+    }
+
+    /// Sample `n`'s elastic rows (scaled) and output errors into `f` from `row` on.
+    fn write_rows(&self, f: &mut [f64], row: usize, residual: &SVector<f64, N>, output_error: &SVector<f64, M>, n: usize) {
+        for (r, &k) in self.roles.elastic().iter().enumerate() {
+            f[row + r] = residual[k] / self.scales[n][r];
+        }
+        for i in 0..M {
+            f[row + N - M + i] = output_error[i];
+        }
     }
 
     /// The start's stable rows (`at_start`) or the end's unstable rows, from row `first`

@@ -130,8 +130,13 @@ impl std::error::Error for NoncausalError {}
 /// (the kept Jacobian contracts by about 1e-3 per iteration).
 const STAGNATION: f64 = 0.3;
 
-/// Largest relative step taken for rounding noise when it stops contracting.
+/// Largest relative step taken for rounding noise when it stops contracting
+/// with a fresh matrix, and with a kept one (which may only be slow).
 const NOISE_CEILING: f64 = 1e-9;
+const KEPT_NOISE_CEILING: f64 = 1e-11;
+
+/// Samples between the rest states of the start guess.
+const GUESS_STRIDE: usize = 8;
 
 /// BDF weights: positions to velocities (`k + 1`) and, applied twice, to accelerations (`2k + 1`).
 fn weights(order: usize) -> (Vec<f64>, Vec<f64>) {
@@ -208,21 +213,33 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
     first: &State<N, M>,
     max_iterations: usize,
 ) -> Result<(Vec<SVector<f64, N>>, usize), NoncausalError> {
-    let mut q = Vec::with_capacity(horizon.z.len());
-    let mut previous = first.q_a;
-    for zk in &horizon.z {
-        previous = initial_state_at_rest(horizon.robot, zk, &previous).map_err(NoncausalError::Rest)?.q_a;
-        q.push(previous);
+    // rest states every GUESS_STRIDE samples (and the last), linear in between
+    let last = horizon.z.len() - 1;
+    let mut q = vec![first.q_a; horizon.z.len()];
+    let (mut previous, mut previous_at) = (first.q_a, 0);
+    for n in (GUESS_STRIDE..last).step_by(GUESS_STRIDE).chain(std::iter::once(last)) {
+        let rest = initial_state_at_rest(horizon.robot, &horizon.z[n], &previous).map_err(NoncausalError::Rest)?.q_a;
+        for (j, qj) in q.iter_mut().enumerate().take(n + 1).skip(previous_at + 1) {
+            let w = (j - previous_at) as f64 / (n - previous_at) as f64;
+            *qj = previous * (1.0 - w) + rest * w;
+        }
+        (previous, previous_at) = (rest, n);
     }
     let mut last_step = f64::INFINITY;
+    let mut factored: Option<banded::Banded> = None;
     for iteration in 1..=max_iterations {
-        let (mut f, matrix) = horizon.evaluate(&q, true);
+        // a simplified Newton: the factored matrix is kept while it contracts well
+        let fresh = factored.is_none();
+        let (mut f, matrix) = horizon.evaluate(&q, fresh);
         if !f.iter().all(|v| v.is_finite()) {
             return Err(NoncausalError::NotFinite { iterations: iteration });
         }
-        let Some(mut matrix) = matrix else { return Err(NoncausalError::NotFinite { iterations: iteration }) };
-        matrix.factor_preferring(|k| horizon.last_row_of_sample(k / N)).map_err(|at| NoncausalError::Singular { t: horizon.time_of(at.0 / N) })?;
-        matrix.solve(&mut f);
+        if let Some(mut matrix) = matrix {
+            matrix.factor_preferring(|k| horizon.last_row_of_sample(k / N)).map_err(|at| NoncausalError::Singular { t: horizon.time_of(at.0 / N) })?;
+            factored = Some(matrix);
+        }
+        let Some(lu) = factored.as_ref() else { return Err(NoncausalError::NotFinite { iterations: iteration }) };
+        lu.solve(&mut f);
         let size = f.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         if !size.is_finite() {
             return Err(NoncausalError::NotFinite { iterations: iteration });
@@ -235,12 +252,17 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
         }
         let scale = q.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
         let floor = 16.0 * 8.0 * f64::EPSILON * scale;
-        // converged at the rounding floor, or where the steps stop shrinking:
-        // the residual's rounding through the inverse of the whole window
-        // (1e-12 rad on the paper's robot at BDF 4, where the causal solve
-        // leaves the same)
-        if size <= floor || (size >= STAGNATION * last_step && size <= NOISE_CEILING * scale) {
+        // converged at the rounding floor, or where a fresh matrix's steps stop
+        // shrinking: the residual's rounding through the inverse of the whole
+        // window (1e-12 rad on the paper's robot at BDF 4, where the causal
+        // solve leaves the same)
+        let stagnating = size >= STAGNATION * last_step;
+        let ceiling = if fresh { NOISE_CEILING } else { KEPT_NOISE_CEILING };
+        if size <= floor || (stagnating && size <= ceiling * scale) {
             return Ok((q, iteration));
+        }
+        if stagnating {
+            factored = None;
         }
         last_step = size;
     }

@@ -157,3 +157,74 @@ pub fn zero_dynamics<const N: usize, const M: usize, R: Model<N, M>>(
 pub fn frequency_hz(pole: &nalgebra::Complex<f64>) -> f64 {
     pole.im.abs() / (2.0 * std::f64::consts::PI)
 }
+
+/// The decoupling matrix `dGamma/dq_a M_a^-1 B` at a state (`B`: the motor
+/// DOFs), through which the motors' gearbox torques reach the output's
+/// acceleration. Rows and columns are scaled to unit length before its
+/// singular values are taken, so that metres and radians weigh alike.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decoupling {
+    /// Singular values of the scaled matrix, descending.
+    pub singular_values: Vec<f64>,
+    /// How many are above [`DECOUPLING_RANK_TOLERANCE`] of the largest.
+    pub rank: usize,
+    /// The output directions the motors cannot reach: one unit vector per
+    /// missing rank, entries in the order of the outputs.
+    pub lost: Vec<Vec<f64>>,
+}
+
+/// Relative size below which a scaled decoupling singular value counts as zero
+/// (the badly conditioned but invertible 18-DOF chain of the scaling study has
+/// 4.6e-7).
+pub const DECOUPLING_RANK_TOLERANCE: f64 = 1e-10;
+
+/// The decoupling matrix at `x`. Rank below `M` means the output cannot be
+/// inverted as an index-3 DAE (for instance elastic DOFs behind the last
+/// motor with all six pose outputs, or a kinematic singularity); `None` when
+/// `M_a` is singular.
+pub fn decoupling<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>) -> Option<Decoupling> {
+    let motors: Vec<usize> = R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m)).collect::<Option<_>>()?;
+    let m_inv = robot.mass_matrix(&x.q_a).try_inverse()?;
+    let c = robot.output_jacobian(&x.q_a);
+    let mut d = DMatrix::from_fn(M, M, |i, j| (0..N).map(|k| c[(i, k)] * m_inv[(k, motors[j])]).sum::<f64>());
+    let row_scale: Vec<f64> = (0..M).map(|i| d.row(i).norm()).collect();
+    for (i, s) in row_scale.iter().enumerate() {
+        if *s > 0.0 {
+            d.row_mut(i).scale_mut(1.0 / s);
+        }
+    }
+    for mut column in d.column_iter_mut() {
+        let norm = column.norm();
+        if norm > 0.0 {
+            column /= norm;
+        }
+    }
+    let svd = d.svd(true, false);
+    let u = svd.u?;
+    let mut order: Vec<usize> = (0..M).collect();
+    order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+    let singular_values: Vec<f64> = order.iter().map(|&i| svd.singular_values[i]).collect();
+    let largest = singular_values.first().copied().unwrap_or(0.0);
+    let rank = singular_values.iter().filter(|s| **s > DECOUPLING_RANK_TOLERANCE * largest).count();
+    // a lost direction in the scaled rows, back in output units
+    let lost = order[rank..]
+        .iter()
+        .map(|&i| {
+            let v: Vec<f64> = (0..M).map(|r| if row_scale[r] > 0.0 { u[(r, i)] / row_scale[r] } else { u[(r, i)] }).collect();
+            // unit length, its largest entry positive
+            let largest = v.iter().copied().fold(0.0_f64, |m, a| if a.abs() > m.abs() { a } else { m });
+            let norm = v.iter().map(|a| a * a).sum::<f64>().sqrt() * largest.signum();
+            v.iter().map(|a| a / norm).collect()
+        })
+        .collect();
+    Some(Decoupling { singular_values, rank, lost })
+}
+
+/// The lost directions of a [`Decoupling`] as text: `0.707 rx + 0.707 ry; ..`.
+pub fn lost_directions(decoupling: &Decoupling, outputs: &[&str]) -> String {
+    let direction = |v: &Vec<f64>| {
+        let terms: Vec<String> = v.iter().zip(outputs).filter(|(a, _)| a.abs() > 1e-3).map(|(a, name)| format!("{a:+.3} {name}")).collect();
+        terms.join(" ")
+    };
+    decoupling.lost.iter().map(direction).collect::<Vec<_>>().join("; ")
+}

@@ -6,6 +6,7 @@
 use flexdae_model::{Model, ParameterError, RobotInfo};
 /// Static descriptions of all generated robots, sorted by name.
 pub static ROBOTS: &[&RobotInfo] = &[
+    &flexdae_industrial6::INFO,
     &flexdae_planar5dof::INFO,
     &flexdae_planar5dof_fj::INFO,
     &flexdae_spatial3r::INFO,
@@ -36,6 +37,12 @@ pub fn visit<V: RobotVisitor>(
     visitor: V,
 ) -> Option<Result<V::Output, ParameterError>> {
     match name {
+        "industrial6" => {
+            Some(
+                flexdae_industrial6::Industrial6::from_parameters(parameters)
+                    .map(|r| visitor.visit(r)),
+            )
+        }
         "planar5dof" => {
             Some(
                 flexdae_planar5dof::Planar5dof::from_parameters(parameters)
