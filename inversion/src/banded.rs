@@ -17,7 +17,8 @@ pub struct Banded {
     width: usize,
     data: Vec<f64>,
     pivots: Vec<usize>,
-    /// The last column of each row of the upper factor that pivoting filled in.
+    /// The last column of each row that holds an entry: set by [`Banded::add`],
+    /// widened by the fill of the factorisation.
     row_end: Vec<usize>,
     /// The lower factor by columns: entry `(k + 1 + i, k)` at `k * lower + i`
     /// (contiguous for the forward substitution).
@@ -38,7 +39,7 @@ impl Banded {
     /// A zero matrix of order `n` with the given bandwidths.
     pub fn zeros(n: usize, lower: usize, upper: usize) -> Self {
         let width = 2 * lower + upper + 1;
-        Self { n, lower, upper, width, data: vec![0.0; n * width], pivots: Vec::new(), row_end: Vec::new(), multipliers: Vec::new() }
+        Self { n, lower, upper, width, data: vec![0.0; n * width], pivots: Vec::new(), row_end: (0..n).collect(), multipliers: Vec::new() }
     }
 
     /// Order of the matrix.
@@ -56,6 +57,7 @@ impl Banded {
         debug_assert!(j + self.lower >= i && j <= i + self.upper, "({i}, {j}) outside the band");
         let s = self.slot(i, j);
         self.data[s] += value;
+        self.row_end[i] = self.row_end[i].max(j);
     }
 
     fn at(&self, i: usize, j: usize) -> f64 {
@@ -78,7 +80,6 @@ impl Banded {
         }
         let tiny = scale * f64::EPSILON;
         self.pivots = vec![0; self.n];
-        self.row_end = (0..self.n).map(|i| (i + self.upper).min(self.n - 1)).collect();
         self.multipliers = vec![0.0; self.n * self.lower];
         for k in 0..self.n {
             let last_row = (k + self.lower).min(self.n - 1);
@@ -108,8 +109,10 @@ impl Banded {
                 self.multipliers[k * self.lower + i - k - 1] = factor;
                 if factor != 0.0 {
                     let (row_k, row_i) = (self.slot(k, k + 1), self.slot(i, k + 1));
-                    for offset in 0..end - k {
-                        self.data[row_i + offset] -= factor * self.data[row_k + offset];
+                    // rows are stored one after the other: row i lies past row k
+                    let (head, tail) = self.data.split_at_mut(row_i);
+                    for (a, b) in tail[..end - k].iter_mut().zip(&head[row_k..row_k + end - k]) {
+                        *a -= factor * b;
                     }
                     self.row_end[i] = self.row_end[i].max(end);
                 }
@@ -131,8 +134,8 @@ impl Banded {
             }
         }
         for k in (0..n).rev() {
-            let row = self.slot(k, k);
-            let sum: f64 = (k + 1..=self.row_end[k]).map(|j| self.data[row + j - k] * b[j]).sum();
+            let (row, end) = (self.slot(k, k), self.row_end[k]);
+            let sum: f64 = self.data[row + 1..=row + end - k].iter().zip(&b[k + 1..=end]).map(|(a, x)| a * x).sum();
             b[k] = (b[k] - sum) / self.data[row];
         }
     }
