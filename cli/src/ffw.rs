@@ -1,7 +1,7 @@
 //! `flexdae ffw`: the feedforward of a sampled reference, CSV in and out.
 
 use crate::robot::resolve;
-use flexdae_inversion::{NoncausalOptions, solve_noncausal};
+use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
 use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
@@ -83,6 +83,8 @@ pub struct Request<'a> {
     pub tolerance: f64,
     /// Stable inversion over the whole path instead of the causal steps.
     pub noncausal: Option<NoncausalOptions>,
+    /// The preview solver instead, with this look-ahead (s; `None`: its own choice).
+    pub preview: Option<Option<f64>>,
 }
 
 struct Solve<'a> {
@@ -120,6 +122,9 @@ impl RobotVisitor for Solve<'_> {
         check_decoupling(&robot, &x0, request.reference)?;
         if let Some(options) = &request.noncausal {
             return noncausal(&robot, request, &z, &x0, options);
+        }
+        if let Some(look_ahead) = request.preview {
+            return preview(robot, request, &z, &x0, look_ahead);
         }
         let mut options = Options { startup: request.startup, ..Options::default() };
         options.newton.tolerance = request.tolerance;
@@ -195,6 +200,59 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
         rates.join(", "),
         solution.iterations,
         seconds,
+        request.out.display()
+    ))
+}
+
+/// `flexdae ffw --preview`: the controller's solver, one step per sample, from
+/// `-P h` (at rest) to `P h` past the reference's end, each step timed.
+fn preview<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: R,
+    request: &Request<'_>,
+    z: &[SVector<f64, M>],
+    x0: &State<N, M>,
+    look_ahead: Option<f64>,
+) -> Result<String, String> {
+    let h = request.h;
+    let samples = match look_ahead {
+        Some(s) if s.is_finite() && s >= 0.0 => Some((s / h).round() as usize),
+        Some(s) => return Err(format!("--preview-time must be a number >= 0 (got {s})")),
+        None => None,
+    };
+    let probe = Preview::new(robot.clone(), h, request.order, *x0, z[0], 0.0, samples).map_err(|e| e.to_string())?;
+    let p = probe.preview();
+    let t0 = -(p as f64) * h;
+    let mut solver = Preview::new(robot.clone(), h, request.order, *x0, z[0], t0, samples).map_err(|e| e.to_string())?;
+    let reference = |k: isize| z[k.clamp(0, z.len() as isize - 1) as usize];
+    let (mut t, mut u, mut states) = (vec![t0], vec![robot.motor_torque(x0, &SVector::zeros())], vec![*x0]);
+    let mut times = Vec::with_capacity(z.len() + 2 * p);
+    for k in 1..z.len() + 2 * p {
+        let ahead = reference(k as isize);
+        let started = std::time::Instant::now();
+        let step = solver.step(&ahead);
+        times.push(started.elapsed().as_secs_f64());
+        match step {
+            Ok(sample) => {
+                t.push(sample.t);
+                u.push(sample.u);
+                states.push(sample.state);
+            }
+            Err(e) => {
+                std::fs::write(request.out, solution_csv(&t, &u, &states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
+                return Err(format!("{}: preview: {e} (the {} samples before it are in {})", request.reference.display(), t.len(), request.out.display()));
+            }
+        }
+    }
+    std::fs::write(request.out, solution_csv(&t, &u, &states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
+    times.sort_by(f64::total_cmp);
+    let quantile = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize] * 1e6;
+    Ok(format!(
+        "{} samples from t = {t0:.4} s (preview {p} samples, {:.4} s), step time median {:.1} us, p99 {:.1} us, max {:.1} us, written to {}",
+        t.len(),
+        p as f64 * h,
+        quantile(0.5),
+        quantile(0.99),
+        quantile(1.0),
         request.out.display()
     ))
 }

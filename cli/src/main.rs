@@ -70,6 +70,13 @@ enum Command {
         /// With --noncausal: post-actuation time T_post, s (default: from the stable zero dynamics, at most 1 s).
         #[arg(long, requires = "noncausal")]
         post_actuation: Option<f64>,
+        /// The controller's preview solver instead: each sample from the reference a preview ahead;
+        /// rows from -preview to t_end + preview.
+        #[arg(long, conflicts_with = "noncausal")]
+        preview: bool,
+        /// With --preview: the look-ahead, s (default: from the unstable zero dynamics).
+        #[arg(long, requires = "preview")]
+        preview_time: Option<f64>,
     },
     /// Time the feedforward step over a circle like the paper's (JSON to stdout).
     Bench {
@@ -136,12 +143,27 @@ fn main() -> ExitCode {
             bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref() })
         }
         Command::Zeros { spec, h, steps, every } => zeros::run(&zeros::Request { spec: &spec, h, steps, every }),
-        Command::Ffw { spec, reference, h, order, startup, initial_configuration, out, tolerance, noncausal, pre_actuation, post_actuation } => ffw::run(&ffw::Request {
+        Command::Ffw {
+            spec,
+            reference,
+            h,
+            order,
+            startup,
+            initial_configuration,
+            out,
+            tolerance,
+            noncausal,
+            pre_actuation,
+            post_actuation,
+            preview,
+            preview_time,
+        } => ffw::run(&ffw::Request {
             spec: &spec,
             reference: &reference,
             h,
-            order: order.unwrap_or(if noncausal { 4 } else { 1 }),
+            order: order.unwrap_or(if noncausal || preview { 4 } else { 1 }),
             noncausal: noncausal.then_some(flexdae_inversion::NoncausalOptions { pre_actuation, post_actuation, ..Default::default() }),
+            preview: preview.then_some(preview_time),
             startup: match startup {
                 StartupArg::AtRest => flexdae_solver::Startup::AtRest,
                 StartupArg::RampUp => flexdae_solver::Startup::RampUp,

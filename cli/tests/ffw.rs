@@ -167,6 +167,13 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
             .unwrap()
     };
     assert_eq!(run(&[]).status.code(), Some(2), "the causal feedforward should fail on this move");
+    // the controller's preview solver on the same move: 20 ms ahead, rows from -20 ms
+    let preview = run(&["--preview", "--preview-time", "0.02"]);
+    assert!(preview.status.success(), "{}", String::from_utf8_lossy(&preview.stderr));
+    let message = String::from_utf8_lossy(&preview.stdout);
+    assert!(message.contains("from t = -0.0200 s (preview 40 samples") && message.contains("step time median"), "{message}");
+    let rows = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().count() - 1;
+    assert_eq!(rows, 401 + 2 * 40, "{message}");
     let output = run(&["--noncausal", "--post-actuation", "0.05"]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let message = String::from_utf8_lossy(&output.stdout);

@@ -51,6 +51,12 @@ pub(crate) struct RestBoundary<const N: usize> {
     pub basis: DMatrix<f64>,
     /// The arm's damping matrix (see [`damping`]).
     pub damping: nalgebra::SMatrix<f64, N, N>,
+    /// `R_i = E B_i T`, `i = 0..2k`: `sum_i R_i eta_{n-i} = -sum_i G_i dz_{n-i}`.
+    pub recurrence: Vec<DMatrix<f64>>,
+    /// `G_i = E B_i C^+`: how the reference's deviation from rest drives it.
+    pub reference_input: Vec<DMatrix<f64>>,
+    /// The companion matrix of the recurrence (`2k f` square).
+    pub phi: DMatrix<f64>,
     /// Rows that vanish on the unstable subspace: `rows X = 0` pins the stable part
     /// of the stacked history `X = [eta_n; eta_n-1; ..; eta_n-2k+1]`.
     pub stable_rows: DMatrix<f64>,
@@ -105,7 +111,7 @@ impl<const N: usize, const M: usize> Pieces<N, M> {
 }
 
 /// Orthonormal basis of the null space of the `M x N` matrix `c` (rank `M`).
-fn null_space(c: &DMatrix<f64>, free: usize) -> Option<DMatrix<f64>> {
+pub(crate) fn null_space(c: &DMatrix<f64>, free: usize) -> Option<DMatrix<f64>> {
     let eigen = nalgebra::SymmetricEigen::new(c.transpose() * c);
     let mut order: Vec<usize> = (0..eigen.eigenvalues.len()).collect();
     order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
@@ -166,17 +172,31 @@ impl<const N: usize> RestBoundary<N> {
         let q_rest = x.q_a;
         if free == 0 {
             let empty = DMatrix::zeros(0, 0);
-            return Ok(Self { q_rest, basis, damping, stable_rows: empty.clone(), unstable_rows: empty, unstable_rates: Vec::new(), stable_rates: Vec::new() });
+            return Ok(Self {
+                q_rest,
+                basis,
+                damping,
+                recurrence: Vec::new(),
+                reference_input: Vec::new(),
+                phi: empty.clone(),
+                stable_rows: empty.clone(),
+                unstable_rows: empty,
+                unstable_rates: Vec::new(),
+                stable_rates: Vec::new(),
+            });
         }
-        let reduced = |i: usize| {
+        // the elastic rows of each B_i, and the reference's way in: dq = T eta + C^+ dz
+        let elastic_rows = |i: usize| {
             let b = pieces.block(beta[i] / (h * h), alpha.get(i).copied().unwrap_or(0.0) / h, i == 0);
-            let rows = DMatrix::from_fn(free, N, |r, col| b[(roles.elastic()[r], col)]);
-            rows * &basis
+            DMatrix::from_fn(free, N, |r, col| b[(roles.elastic()[r], col)])
         };
-        let lead = reduced(0).lu();
+        let c_plus = c.transpose() * (&c * c.transpose()).try_inverse().ok_or(BoundaryError::OutputRank)?;
+        let recurrence: Vec<DMatrix<f64>> = (0..=depth).map(|i| elastic_rows(i) * &basis).collect();
+        let reference_input: Vec<DMatrix<f64>> = (0..=depth).map(|i| elastic_rows(i) * &c_plus).collect();
+        let lead = recurrence[0].clone().lu();
         let mut phi = DMatrix::zeros(dim, dim);
-        for i in 1..=depth {
-            let block = lead.solve(&reduced(i)).ok_or(BoundaryError::Decoupling)?;
+        for (i, r_i) in recurrence.iter().enumerate().skip(1) {
+            let block = lead.solve(r_i).ok_or(BoundaryError::Decoupling)?;
             phi.view_mut((0, (i - 1) * free), (free, free)).copy_from(&(-block));
         }
         for r in free..dim {
@@ -192,6 +212,9 @@ impl<const N: usize> RestBoundary<N> {
             q_rest,
             basis,
             damping,
+            recurrence,
+            reference_input,
+            phi,
             stable_rows: row_basis(&stable_projector),
             unstable_rows: row_basis(&unstable_projector),
             unstable_rates,

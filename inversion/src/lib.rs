@@ -21,11 +21,13 @@
 pub mod banded;
 pub mod boundary;
 mod horizon;
+pub mod preview;
 
 use boundary::{BoundaryError, RestBoundary};
 use flexdae_model::{Model, State};
 use flexdae_solver::{InitialError, RowRoles, bdf, initial_state_at_rest};
 use horizon::Horizon;
+pub use preview::{Preview, PreviewError, PreviewSample};
 use nalgebra::SVector;
 use std::fmt;
 

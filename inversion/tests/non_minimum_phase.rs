@@ -2,41 +2,17 @@
 //! causal feedforward diverges on a path that the noncausal one inverts, and
 //! the plant driven by the noncausal torques follows the path.
 
-use flexdae_inversion::{NoncausalOptions, NoncausalSolution, solve_noncausal};
+mod support;
+
+use flexdae_inversion::{NoncausalOptions, solve_noncausal};
+use support::closed_loop_errors;
 use flexdae_model::{Model, State};
-use flexdae_sim::hold::Hold;
-use flexdae_sim::pid::{Pid, PidGains};
-use flexdae_sim::plant::{Accuracy, Plant};
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
 use flexdae_spatial3r::Spatial3r;
 use nalgebra::{SVector, Vector3};
 
 const H: f64 = 0.0005;
-
-/// Largest error of each output while the plant (from rest at `-T_pre`) is
-/// driven by the held noncausal torques plus a motor PID on the noncausal
-/// motor references (three poles at -20 rad/s on each motor inertia).
-fn closed_loop_errors<R: Model<N, M>, const N: usize, const M: usize>(
-    robot: &R,
-    solution: &NoncausalSolution<N, M>,
-    reference: impl Fn(f64) -> SVector<f64, M>,
-) -> SVector<f64, M> {
-    let held = Hold::Corrected.staircase(robot, H, &solution.u, &solution.states);
-    let inertia = robot.dynamics_terms(&solution.states[0]).m_m;
-    let mut pid = Pid::new(std::array::from_fn(|j| PidGains::triple_pole(inertia[j], 20.0)), H);
-    // (the plant's clock starts at 0)
-    let mut plant = Plant::new(robot.clone(), solution.states[0], 0.0, Accuracy::default());
-    let mut worst = SVector::<f64, M>::zeros();
-    for (u, x_ref) in held.iter().zip(&solution.states).take(held.len() - 1) {
-        let u = u + pid.update(&x_ref.q_m, &plant.state().q_m);
-        for (t, x) in plant.advance(&u, H, 2).unwrap() {
-            let error = robot.output(&x.q_a) - reference((t + solution.t[0]).max(0.0));
-            worst = worst.sup(&error.abs());
-        }
-    }
-    worst
-}
 
 /// A 20 mm move of the tool along y and z in 0.2 s (C^6), held for 0.1 s.
 fn reference(robot: &Spatial3r, guess: &SVector<f64, 8>) -> (Vec<SVector<f64, 3>>, impl Fn(f64) -> Vector3<f64>) {
@@ -80,7 +56,7 @@ fn the_noncausal_feedforward_inverts_what_the_causal_one_cannot() {
     let before: f64 = solution.t.iter().zip(&solution.u).filter(|(t, _)| **t < -0.002).map(|(_, u)| (u - u0).amax()).fold(0.0, f64::max);
     assert!(before > 1e-3, "no pre-actuation: {before:.3e} N m before t = -2 ms");
 
-    let worst = closed_loop_errors(&robot, &solution, path).amax();
+    let worst = closed_loop_errors(&robot, H, solution.t[0], &solution.u, &solution.states, path).amax();
     println!("closed-loop path error of the plant: {worst:.3e} m");
     assert!(worst < 1e-6, "path error {worst:.3e} m");
 }
@@ -112,7 +88,7 @@ fn the_industrial_robot_follows_a_move_it_cannot_follow_causally() {
         solution.pre_actuation, solution.unstable_rates, solution.iterations, solution.max_constraint_residual
     );
     assert!(solution.pre_actuation > 0.0 && solution.max_constraint_residual < 1e-12);
-    let errors = closed_loop_errors(&robot, &solution, at);
+    let errors = closed_loop_errors(&robot, H, solution.t[0], &solution.u, &solution.states, at);
     let (position, orientation) = (errors.fixed_rows::<3>(0).amax(), errors.fixed_rows::<3>(3).amax());
     println!("closed-loop plant: path error {position:.3e} m, orientation error {orientation:.3e} rad");
     assert!(position < 1e-6 && orientation < 1e-6, "{position:.3e} m, {orientation:.3e} rad");

@@ -20,7 +20,7 @@
 pub mod bdf;
 mod feedforward;
 mod initial;
-mod linalg;
+pub mod linalg;
 mod positions;
 mod trajectory;
 

@@ -1,0 +1,436 @@
+//! The preview feedforward: stable inversion in a controller, with the
+//! reference known `P` samples ahead (Zou & Devasia's preview-based stable
+//! inversion, on the BDF equations).
+//!
+//! Each sample is one causal BDF step, except that the part of the internal
+//! dynamics that grows is not integrated forward but set from the future: its
+//! coordinates `xi = W_u X` (the unstable left eigenspace of the recurrence at
+//! the start rest state, on the stacked history `X`) obey `xi_n = Lambda
+//! xi_{n-1} + b_n` with `b_n` linear in the reference, so the bounded
+//! solution is `xi_n = -sum_{j >= 1} Lambda^-j b_{n+j}`, here summed over the
+//! `P` samples of preview (an error of order `|Lambda|^-P`). The step keeps
+//! the outputs exact, imposes `xi_n`, and of the elastic rows keeps the
+//! `f - n_u` combinations that do not fight it. A minimum-phase robot has no
+//! `xi`: its preview step is the causal one.
+
+use crate::boundary::{BoundaryError, RestBoundary};
+use crate::weights;
+use flexdae_model::{Model, State, Trig};
+use flexdae_solver::linalg::Lu;
+use flexdae_solver::{RowRoles, StepError};
+use nalgebra::{DMatrix, SMatrix, SVector};
+use std::fmt;
+
+/// Why a preview solver could not be built.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PreviewError {
+    /// Sample time, order or preview length out of range, or a non-finite start.
+    Input(String),
+    /// The robot's names do not describe `N` DOFs and `M` motors.
+    Structure,
+    /// The linearised internal dynamics at the start.
+    Boundary(BoundaryError),
+}
+
+impl fmt::Display for PreviewError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Input(why) => write!(f, "preview: {why}"),
+            Self::Structure => write!(f, "preview: the robot's DOF and motor names do not fit its dimensions"),
+            Self::Boundary(e) => write!(f, "preview: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for PreviewError {}
+
+/// What one preview step gives the controller: sample `n`, `P` samples
+/// behind the newest reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreviewSample<const N: usize, const M: usize> {
+    /// Time of the sample.
+    pub t: f64,
+    /// Feedforward motor torque.
+    pub u: SVector<f64, M>,
+    /// All states (`q_m`, `v_m`: the motor controller's references).
+    pub state: State<N, M>,
+    /// Newton iterations of the step.
+    pub iterations: usize,
+}
+
+/// Drop the oldest entry of a window and append `value`.
+fn push<T: Copy>(window: &mut [T], value: T) {
+    window.rotate_left(1);
+    if let Some(last) = window.last_mut() {
+        *last = value;
+    }
+}
+
+/// `out += block * vector` (no allocation).
+fn accumulate(out: &mut [f64], block: &DMatrix<f64>, vector: &[f64]) {
+    for (r, slot) in out.iter_mut().enumerate() {
+        *slot += (0..block.ncols()).map(|c| block[(r, c)] * vector[c]).sum::<f64>();
+    }
+}
+
+/// The preview feedforward of a robot that starts at rest. Construct once,
+/// then call [`Preview::step`] once per sample with the reference `P`
+/// samples ahead. Steps do not allocate or panic; a failed step returns an
+/// error and leaves the solver as it was.
+#[derive(Debug, Clone)]
+pub struct Preview<R, const N: usize, const M: usize> {
+    robot: R,
+    roles: RowRoles<N, M>,
+    h: f64,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+    preview: usize,
+    q_rest: SVector<f64, N>,
+    z_rest: SVector<f64, M>,
+    /// Row scales of the elastic equations (their rest iteration matrix).
+    scales: SVector<f64, N>,
+    /// The elastic-row combinations kept, `(f - n_u) x f`, on scaled rows.
+    kept: DMatrix<f64>,
+    /// `W_i T^T`, `n_u x N`: sample `n - i`'s share of `xi_n`.
+    unstable_of_sample: Vec<DMatrix<f64>>,
+    /// `-W_0 R_0^-1 G_i`, `n_u x M`: `b_n = sum_i H_i dz_{n-i}`.
+    drive: Vec<DMatrix<f64>>,
+    /// `Lambda^-j`, `j = 1..=P`.
+    lambda_powers: Vec<DMatrix<f64>>,
+    /// `Lambda` (`xi_n = Lambda xi_{n-1} + b_n`), and `sum_j Lambda^-j` over the preview.
+    lambda: DMatrix<f64>,
+    preview_sum: DMatrix<f64>,
+    /// `W_0 R~_0^-1`: the scaled elastic residual at a solved sample as the
+    /// gap between the imposed `xi` and the one the dynamics would give.
+    correction: DMatrix<f64>,
+    /// `xi` of the last solved sample.
+    xi: Vec<f64>,
+    /// The drive the linearisation misses (`b` of the nonlinear dynamics less
+    /// the linear one), from the last sample, taken as constant over the preview.
+    drive_error: Vec<f64>,
+    /// Positions of samples `n - 2k .. n`, oldest first.
+    q: Vec<SVector<f64, N>>,
+    /// Motor positions and speeds of samples `n - k .. n`, oldest first.
+    q_m: Vec<SVector<f64, M>>,
+    v_m: Vec<SVector<f64, M>>,
+    /// Reference deviations `dz` of samples `n - 2k .. n + P`, oldest first.
+    dz: Vec<SVector<f64, M>>,
+    /// `b` of samples `n + 1 .. n + P`, oldest first (`n_u` each).
+    b: Vec<Vec<f64>>,
+    scratch: Vec<f64>,
+    t: f64,
+}
+
+impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
+    /// A preview solver at time `t0`, the robot at rest in `x0` with its output
+    /// at `z0`, BDF order `order`; `preview` samples of look-ahead, or `None`
+    /// for enough that the slowest unstable mode decays by 1e6 over them.
+    pub fn new(robot: R, h: f64, order: usize, x0: State<N, M>, z0: SVector<f64, M>, t0: f64, preview: Option<usize>) -> Result<Self, PreviewError> {
+        if !(h.is_finite() && h > 0.0 && (1..=flexdae_solver::bdf::MAX_ORDER).contains(&order)) {
+            return Err(PreviewError::Input(format!("need h > 0 and order 1 to {}", flexdae_solver::bdf::MAX_ORDER)));
+        }
+        if !(x0.q_a.iter().chain(x0.q_m.iter()).chain(z0.iter()).all(|v| v.is_finite()) && t0.is_finite()) {
+            return Err(PreviewError::Input("the start state is not finite".into()));
+        }
+        let roles = RowRoles::of::<R>().ok_or(PreviewError::Structure)?;
+        let (alpha, beta) = weights(order);
+        let rest = RestBoundary::at_rest(&robot, &roles, &x0, &z0, h, &alpha, &beta).map_err(PreviewError::Boundary)?;
+        let preview = match preview {
+            Some(p) => p,
+            None => rest.unstable_rates.first().map_or(0, |rate| (1e6_f64.ln() / (rate * h)).ceil() as usize),
+        };
+        let depth = beta.len() - 1;
+        let lead = rest_lead(&robot, &x0, &z0, alpha[0] / h, beta[0] / (h * h));
+        let scales = SVector::from_fn(|r, _| if r < N - M { lead.row(roles.elastic()[r]).amax().max(f64::MIN_POSITIVE) } else { 1.0 });
+        let linear = UnstableCoupling::of(&rest, &scales, depth, preview)?;
+        Ok(Self {
+            robot,
+            roles,
+            h,
+            alpha,
+            beta,
+            preview,
+            q_rest: x0.q_a,
+            z_rest: z0,
+            scales,
+            kept: linear.kept,
+            unstable_of_sample: linear.unstable_of_sample,
+            drive: linear.drive,
+            lambda_powers: linear.lambda_powers,
+            lambda: linear.lambda,
+            preview_sum: linear.preview_sum,
+            correction: linear.correction,
+            xi: vec![0.0; rest.unstable()],
+            drive_error: vec![0.0; rest.unstable()],
+            q: vec![x0.q_a; depth + 1],
+            q_m: vec![x0.q_m; order + 1],
+            v_m: vec![SVector::zeros(); order + 1],
+            dz: vec![SVector::zeros(); depth + preview + 1],
+            b: vec![vec![0.0; rest.unstable()]; preview],
+            scratch: vec![0.0; rest.unstable()],
+            t: t0,
+        })
+    }
+
+    /// Samples of look-ahead `P`.
+    pub fn preview(&self) -> usize {
+        self.preview
+    }
+
+    /// Time of the last solved sample.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Take the reference `P` samples after the next one, `z_ahead =
+    /// Z(t + (P + 1) h)`, and solve the next sample `t + h`.
+    pub fn step(&mut self, z_ahead: &SVector<f64, M>) -> Result<PreviewSample<N, M>, StepError> {
+        let t = self.t + self.h;
+        if !z_ahead.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NotFinite { t, what: "reference" });
+        }
+        let dz_ahead = z_ahead - self.z_rest;
+        self.drive_of(&dz_ahead);
+        let (target, xi) = self.unstable_target();
+        let depth = self.beta.len() - 1;
+        let dz_next = if self.preview == 0 { dz_ahead } else { self.dz[depth + 1] };
+        let z_next = self.z_rest + dz_next;
+        let (q, iterations, elastic) = self.positions(&z_next, &target, t)?;
+        let (x, u) = self.motors(q, &z_next, t)?;
+        // commit: every window moves on by one sample
+        push(&mut self.q, x.q_a);
+        push(&mut self.q_m, x.q_m);
+        push(&mut self.v_m, x.v_m);
+        push(&mut self.dz, dz_ahead);
+        self.learn_drive_error(&xi, &elastic);
+        if !self.b.is_empty() {
+            self.b.rotate_left(1);
+            let last = self.b.len() - 1;
+            self.b[last].copy_from_slice(&self.scratch);
+        }
+        self.t = t;
+        Ok(PreviewSample { t, u, state: x, iterations })
+    }
+
+    /// After a step that imposed `xi`: the drive the dynamics really had, `xi
+    /// - gap - Lambda xi_prev`, against the linear `b` of that sample.
+    fn learn_drive_error(&mut self, xi: &[f64; N], elastic: &[f64; N]) {
+        let n_u = self.xi.len();
+        if n_u == 0 || self.b.is_empty() {
+            return;
+        }
+        let mut gap = [0.0; N];
+        accumulate(&mut gap[..n_u], &self.correction, &elastic[..N - M]);
+        let mut carried = [0.0; N];
+        accumulate(&mut carried[..n_u], &self.lambda, &self.xi);
+        for r in 0..n_u {
+            self.drive_error[r] = xi[r] - gap[r] - carried[r] - self.b[0][r];
+            self.xi[r] = xi[r];
+        }
+    }
+
+    /// `b` of the newest reference sample, into the scratch buffer.
+    fn drive_of(&mut self, dz_ahead: &SVector<f64, M>) {
+        let len = self.dz.len();
+        self.scratch.iter_mut().for_each(|v| *v = 0.0);
+        for (i, h) in self.drive.iter().enumerate() {
+            let dz = if i == 0 { dz_ahead } else { &self.dz[len - i] };
+            accumulate(&mut self.scratch, h, dz.as_slice());
+        }
+    }
+
+    /// What the next sample's own share of `xi` must be: `-sum_j Lambda^-j
+    /// b_{n+1+j}` over the preview (the newest `b` in the scratch buffer), less
+    /// the share of the samples before it.
+    fn unstable_target(&self) -> ([f64; N], [f64; N]) {
+        let mut target = [0.0; N];
+        let n_u = self.scratch.len();
+        for (j, power) in self.lambda_powers.iter().enumerate() {
+            // b_{n+2+j}: the kept ones, then the newest
+            let b = if j + 1 < self.b.len() { &self.b[j + 1] } else { &self.scratch };
+            let mut term = [0.0; N];
+            accumulate(&mut term[..n_u], power, b);
+            for r in 0..n_u {
+                target[r] -= term[r];
+            }
+        }
+        let mut missed = [0.0; N];
+        if n_u > 0 {
+            accumulate(&mut missed[..n_u], &self.preview_sum, &self.drive_error);
+        }
+        for r in 0..n_u {
+            target[r] -= missed[r];
+        }
+        let full = target;
+        // less what the history already holds
+        let len = self.q.len();
+        for (i, block) in self.unstable_of_sample.iter().enumerate().skip(1) {
+            let deviation = self.q[len - i] - self.q_rest;
+            let mut share = [0.0; N];
+            accumulate(&mut share[..n_u], block, deviation.as_slice());
+            for r in 0..n_u {
+                target[r] -= share[r];
+            }
+        }
+        (target, full)
+    }
+
+    /// The next arm positions: the kept elastic combinations, the unstable
+    /// coordinates at `target`, the outputs at `z`.
+    fn positions(&self, z: &SVector<f64, M>, target: &[f64; N], t: f64) -> Result<(SVector<f64, N>, usize, [f64; N]), StepError> {
+        let (h, n_u, free) = (self.h, self.scratch.len(), N - M);
+        let len = self.q.len();
+        let hist_v = (1..self.alpha.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + self.q[len - i] * self.alpha[i]);
+        let hist_a = (1..self.beta.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + self.q[len - i] * self.beta[i]);
+        let degree = 3.min(len - 1);
+        let w = flexdae_solver::bdf::extrapolation(degree);
+        let mut q = (0..=degree).fold(SVector::<f64, N>::zeros(), |s, j| s + self.q[len - 1 - j] * w[j]);
+        let (c_v, c_a) = (self.alpha[0] / h, self.beta[0] / (h * h));
+        let mut previous = f64::INFINITY;
+        for iteration in 1..=MAX_ITERATIONS {
+            let x = State { q_a: q, q_m: self.q_m[self.q_m.len() - 1], v_a: (q * self.alpha[0] + hist_v) / h, v_m: SVector::zeros() };
+            let a = (q * self.beta[0] + hist_a) / (h * h);
+            let system = self.robot.newton_system(&x, &a, c_v, c_a, z, &Trig::of(&q));
+            let (mut f, mut jacobian) = (SVector::<f64, N>::zeros(), SMatrix::<f64, N, N>::zeros());
+            for r in 0..free - n_u {
+                for (e, &k) in self.roles.elastic().iter().enumerate() {
+                    let weight = self.kept[(r, e)] / self.scales[e];
+                    f[r] += weight * system.r[k];
+                    for c in 0..N {
+                        jacobian[(r, c)] += weight * system.newton_matrix[(k, c)];
+                    }
+                }
+            }
+            if n_u > 0 {
+                let deviation = q - self.q_rest;
+                let block = &self.unstable_of_sample[0];
+                for r in 0..n_u {
+                    let row = free - n_u + r;
+                    f[row] = (0..N).map(|c| block[(r, c)] * deviation[c]).sum::<f64>() - target[r];
+                    for c in 0..N {
+                        jacobian[(row, c)] = block[(r, c)];
+                    }
+                }
+            }
+            for i in 0..M {
+                f[free + i] = system.output_error[i];
+                jacobian.set_row(free + i, &system.dz_dq_a.row(i));
+            }
+            if !(f.iter().chain(jacobian.iter()).all(|v| v.is_finite())) {
+                return Err(StepError::NotFinite { t, what: "model evaluation" });
+            }
+            let lu = Lu::new(jacobian).ok_or(StepError::Singular { t })?;
+            let mut step = lu.solve(&f);
+            let size = step.amax();
+            if size > MAX_STEP {
+                step *= MAX_STEP / size;
+            }
+            q -= step;
+            let scale = q.amax().max(1.0);
+            if size <= 128.0 * f64::EPSILON * scale || (size >= 0.5 * previous && size <= 1e-10 * scale) {
+                let mut elastic = [0.0; N];
+                for (e, &k) in self.roles.elastic().iter().enumerate() {
+                    elastic[e] = system.r[k] / self.scales[e];
+                }
+                return Ok((q, iteration, elastic));
+            }
+            previous = size;
+        }
+        Err(StepError::NotConverged { t, iterations: MAX_ITERATIONS, residual: previous })
+    }
+
+    /// The motor positions from the actuated rows at the arm positions `q`,
+    /// then the motor torque.
+    fn motors(&self, q: SVector<f64, N>, z: &SVector<f64, M>, t: f64) -> Result<(State<N, M>, SVector<f64, M>), StepError> {
+        let (h, len, len_m) = (self.h, self.q.len(), self.q_m.len());
+        let c_v = self.alpha[0] / h;
+        let v = (1..self.alpha.len()).fold(q * self.alpha[0], |s, i| s + self.q[len - i] * self.alpha[i]) / h;
+        let a = (1..self.beta.len()).fold(q * self.beta[0], |s, i| s + self.q[len - i] * self.beta[i]) / (h * h);
+        let hist_m = (1..self.alpha.len()).fold(SVector::<f64, M>::zeros(), |s, i| s + self.q_m[len_m - i] * self.alpha[i]) / h;
+        let mut x = State { q_a: q, q_m: self.q_m[len_m - 1], v_a: v, v_m: SVector::zeros() };
+        for _ in 0..MAX_ITERATIONS {
+            x.v_m = x.q_m * c_v + hist_m;
+            let system = self.robot.newton_system(&x, &a, c_v, 0.0, z, &Trig::of(&q));
+            let r = SVector::<f64, M>::from_fn(|j, _| system.r[self.roles.motor_dof[j]]);
+            let delta = r.component_div(&system.motor_slopes);
+            if !delta.iter().all(|v| v.is_finite()) {
+                return Err(StepError::NotFinite { t, what: "motor positions" });
+            }
+            x.q_m -= delta;
+            if R::INFO.linear_gearboxes || delta.amax() <= 8.0 * f64::EPSILON * x.q_m.amax().max(1.0) {
+                break;
+            }
+        }
+        x.v_m = x.q_m * c_v + hist_m;
+        let a_m = (1..self.alpha.len()).fold(x.v_m * self.alpha[0], |s, i| s + self.v_m[len_m - i] * self.alpha[i]) / h;
+        let u = self.robot.motor_torque(&x, &a_m);
+        if !u.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NotFinite { t, what: "solution" });
+        }
+        Ok((x, u))
+    }
+}
+
+/// Newton iterations per step, and the largest position change of one.
+const MAX_ITERATIONS: usize = 12;
+const MAX_STEP: f64 = 0.5;
+
+/// The iteration matrix `c_a M_a + c_v D + K - dg/dq_a` at rest.
+fn rest_lead<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, x: &State<N, M>, z: &SVector<f64, M>, c_v: f64, c_a: f64) -> SMatrix<f64, N, N> {
+    robot.newton_system(x, &SVector::zeros(), c_v, c_a, z, &Trig::of(&x.q_a)).newton_matrix
+}
+
+/// The constant matrices of the preview step, from the rest linearisation.
+struct UnstableCoupling {
+    kept: DMatrix<f64>,
+    unstable_of_sample: Vec<DMatrix<f64>>,
+    drive: Vec<DMatrix<f64>>,
+    lambda_powers: Vec<DMatrix<f64>>,
+    lambda: DMatrix<f64>,
+    preview_sum: DMatrix<f64>,
+    correction: DMatrix<f64>,
+}
+
+impl UnstableCoupling {
+    fn of<const N: usize>(rest: &RestBoundary<N>, scales: &SVector<f64, N>, depth: usize, preview: usize) -> Result<Self, PreviewError> {
+        let free = rest.basis.ncols();
+        let n_u = rest.unstable();
+        if n_u == 0 {
+            let empty = DMatrix::zeros(0, 0);
+            return Ok(Self {
+                kept: DMatrix::identity(free, free),
+                unstable_of_sample: Vec::new(),
+                drive: Vec::new(),
+                lambda_powers: Vec::new(),
+                lambda: empty.clone(),
+                preview_sum: empty,
+                correction: DMatrix::zeros(0, free),
+            });
+        }
+        let w = &rest.unstable_rows;
+        let block = |i: usize| w.columns(i * free, free).into_owned();
+        let unstable_of_sample = (0..depth).map(|i| block(i) * rest.basis.transpose()).collect();
+        let singular = || PreviewError::Boundary(BoundaryError::Decoupling);
+        let lead_inverse = rest.recurrence[0].clone().try_inverse().ok_or_else(singular)?;
+        let w0 = block(0);
+        let drive = rest.reference_input.iter().map(|g| -(&w0 * &lead_inverse * g)).collect();
+        // keep the scaled elastic combinations orthogonal to R~_0^-T W_0^T
+        let scaled_lead = DMatrix::from_fn(free, free, |r, c| rest.recurrence[0][(r, c)] / scales[r]);
+        let fought = scaled_lead.transpose().try_inverse().ok_or_else(singular)? * w0.transpose();
+        let kept = crate::boundary::null_space(&fought.transpose(), free - n_u).ok_or_else(singular)?.transpose();
+        let lambda = w * &rest.phi * w.transpose();
+        let inverse = lambda.clone().try_inverse().ok_or_else(singular)?;
+        let mut lambda_powers = Vec::with_capacity(preview);
+        let mut power = inverse.clone();
+        let mut preview_sum = DMatrix::zeros(n_u, n_u);
+        for _ in 0..preview {
+            preview_sum += &power;
+            lambda_powers.push(power.clone());
+            power = &power * &inverse;
+        }
+        // how far an imposed xi is from the one the elastic rows would give:
+        // W_0 R~_0^-1 times their scaled residual
+        let correction = &w0 * scaled_lead.try_inverse().ok_or_else(singular)?;
+        Ok(Self { kept, unstable_of_sample, drive, lambda_powers, lambda, preview_sum, correction })
+    }
+}

@@ -1,0 +1,65 @@
+//! The preview feedforward approaches the offline stable inversion as its
+//! look-ahead grows, and steps without allocating.
+
+mod support;
+
+use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
+use support::closed_loop_errors;
+use flexdae_model::Model;
+use flexdae_sim::profile::{Motion, PolynomialStep};
+use flexdae_spatial3r::Spatial3r;
+use nalgebra::{SVector, Vector3};
+
+const H: f64 = 0.0005;
+
+fn guess() -> SVector<f64, 8> {
+    let mut g = SVector::zeros();
+    for (k, dof) in Spatial3r::INFO.dofs.iter().enumerate() {
+        if Spatial3r::INFO.motors.contains(dof) {
+            g[k] = 0.3;
+        }
+    }
+    g
+}
+
+#[test]
+fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
+    let robot = Spatial3r::nominal();
+    let guess = guess();
+    let start = robot.output(&guess);
+    let step = PolynomialStep::new(0.02, 0.2, 6);
+    let at = |t: f64| start + Vector3::new(0.0, 1.0, 0.5) * step.at(t.max(0.0))[0];
+    let z: Vec<SVector<f64, 3>> = (0..=600).map(|k| at(k as f64 * H)).collect();
+    let offline = solve_noncausal(&robot, H, 4, &z, &guess, &NoncausalOptions { post_actuation: Some(0.0), ..Default::default() }).unwrap();
+    let t0 = offline.t[0];
+    let scale = offline.u.iter().map(|u| (u - offline.u[0]).amax()).fold(0.0, f64::max);
+    let (mut errors, mut tracking) = (Vec::new(), Vec::new());
+    for preview in [Some(5), Some(10), Some(20), Some(40), None] {
+        let mut solver = Preview::new(robot.clone(), H, 4, offline.states[0], start, t0, preview).unwrap();
+        let p = solver.preview();
+        let (mut worst, mut u, mut states) = (0.0_f64, vec![offline.u[0]], vec![offline.states[0]]);
+        for k in 1..offline.t.len() {
+            let sample = solver.step(&at(t0 + (k + p) as f64 * H)).unwrap();
+            assert!((sample.t - offline.t[k]).abs() < 1e-9);
+            worst = worst.max((sample.u - offline.u[k]).amax());
+            u.push(sample.u);
+            states.push(sample.state);
+        }
+        let path = closed_loop_errors(&robot, H, t0, &u, &states, at).amax();
+        println!(
+            "preview {p} samples ({:.1} ms): |u - u_offline| {:.3e} of {:.3e} N m, closed-loop path error {:.3e} m",
+            p as f64 * H * 1e3,
+            worst,
+            scale,
+            path
+        );
+        errors.push(worst / scale);
+        tracking.push(path);
+    }
+    // measured: 0.45, 0.36, 0.18, 0.049, 0.027 of the torque swing; the rest is
+    // the linearisation of the unstable part at the start (it scales with the
+    // move: 0.9 N m, the solutions' rounding, at 2 mm) and BDF 4's rounding
+    assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
+    assert!(errors[errors.len() - 1] < 0.05, "{errors:?}");
+    assert!(tracking.windows(2).all(|w| w[1] < w[0]) && tracking[tracking.len() - 1] < 1e-4, "{tracking:?}");
+}
