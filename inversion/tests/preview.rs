@@ -56,9 +56,10 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
         errors.push(worst / scale);
         tracking.push(path);
     }
-    // measured: 0.45, 0.36, 0.18, 0.049, 0.027 of the torque swing; the rest is
-    // the linearisation of the unstable part at the start (it scales with the
-    // move: 0.9 N m, the solutions' rounding, at 2 mm) and BDF 4's rounding
+    // measured: 0.46, 0.36, 0.17, 0.049, 0.023 of the torque swing, path
+    // errors 7.8 mm down to 0.068 mm; what remains is the linearisation of the
+    // unstable part at the start (it scales with the move) and BDF 4's
+    // rounding (0.9 N m apart on a 2 mm move)
     assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
     assert!(errors[errors.len() - 1] < 0.05, "{errors:?}");
     assert!(tracking.windows(2).all(|w| w[1] < w[0]) && tracking[tracking.len() - 1] < 1e-4, "{tracking:?}");
