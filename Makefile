@@ -4,13 +4,14 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all check-generated test lint demo bench bench-peer
+.PHONY: help venv generate generate-all check-generated test lint demo demo-industrial bench bench-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
 	@echo "make generate-all                              regenerate every robot in robot-specs/"
 	@echo "make check-generated                           regenerate into a scratch folder and diff with generated/"
 	@echo "make demo                                      the paper's simulation example (out/paper/)"
+	@echo "make demo-industrial                           a non-minimum-phase 6-axis robot under stable inversion (out/industrial/)"
 	@echo "make test                                      the whole test suite (what CI runs)"
 	@echo "make bench                                     criterion benchmarks of every generated robot"
 	@echo "make bench-peer [SPEC=..] [TOL=..]             flexdae's step beside CasADi's fast_newton in C"
@@ -50,6 +51,10 @@ test: venv
 # The main job: the paper's Section IX example (table, out/paper/results.json, CSV, SVG plots).
 demo:
 	cargo run --quiet --release -p flexdae -- demo --experiment experiments/paper.yaml --out out/paper
+
+# A non-minimum-phase 6-axis robot: noncausal and preview stable inversion, causal feedforward, PID alone.
+demo-industrial:
+	cargo run --release -p flexdae -- demo-industrial --experiment experiments/industrial.yaml --out out/industrial
 
 bench:
 	cargo bench -p flexdae-benches

@@ -100,7 +100,9 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
     report::write(&out.join("results.json"), &report::results_json(&results))?;
     report::write(&out.join("table.txt"), &summary)?;
     for r in &results {
-        report::write(&out.join("signals").join(format!("{}.csv", report::case_stem(r))), &report::signals_csv(r))?;
+        if let Some(outcome) = &r.outcome {
+            report::write(&out.join("signals").join(format!("{}.csv", report::case_stem(r))), &report::signals_csv(outcome))?;
+        }
     }
     let h0 = experiment.sample_times[0];
     let best = format!("dae-bdf{}", experiment.best_order);

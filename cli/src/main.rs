@@ -6,6 +6,7 @@
 
 mod bench;
 mod demo;
+mod demo_industrial;
 mod eval;
 mod ffw;
 mod robot;
@@ -117,6 +118,15 @@ enum Command {
         #[arg(long, default_value_t = 40)]
         every: usize,
     },
+    /// A non-minimum-phase robot under stable-inversion feedforward: table, results.json, plots.
+    DemoIndustrial {
+        /// Experiment file (YAML).
+        #[arg(long, default_value = "experiments/industrial.yaml")]
+        experiment: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/industrial")]
+        out: PathBuf,
+    },
     /// Run the paper's simulation example: table, results.json, CSV signals and plots.
     Demo {
         /// Experiment file (YAML).
@@ -139,6 +149,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
         Command::Demo { experiment, out } => demo::run_demo(&experiment, &out),
+        Command::DemoIndustrial { experiment, out } => demo_industrial::run(&experiment, &out),
         Command::Bench { spec, h, order, steps, repeats, export, tolerance } => {
             bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref() })
         }

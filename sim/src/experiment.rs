@@ -295,6 +295,7 @@ where
                     motion_end,
                     points: experiment.points_per_sample,
                     accuracy: Accuracy::default(),
+                    start: 0.0,
                 };
                 let outcome = closed_loop(plant, &guess, &path, &map, &refs, &setup)
                     .map_err(|e| format!("{} h={h} tool {delta:+} kg: {e}", method.name()))?;
@@ -361,7 +362,7 @@ pub fn convergence_study<R: Model<N, M> + Clone, const N: usize, const M: usize>
         for &step in &steps {
             let z = sample_outputs(&path, &map, step, (motion_end / step).ceil() as usize + 4);
             let (refs, _) = dae_references(robot.clone(), &z, step, order, startup, hold, &guess)?;
-            let setup = LoopSetup { h: step, pid: None, motion_end, points: 2, accuracy: Accuracy::default() };
+            let setup = LoopSetup { h: step, pid: None, motion_end, points: 2, accuracy: Accuracy::default(), start: 0.0 };
             errors.push(closed_loop(robot.clone(), &guess, &path, &map, &refs, &setup)?.max_path_error_motion * 1e3);
         }
         rows.push(ConvergenceRow {

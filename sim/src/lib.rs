@@ -8,6 +8,7 @@ pub mod analysis;
 pub mod batch;
 pub mod experiment;
 pub mod hold;
+pub mod inversion_experiment;
 pub mod path;
 pub mod pid;
 pub mod plant;

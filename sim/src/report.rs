@@ -79,8 +79,7 @@ pub fn case_stem(r: &CaseResult) -> String {
 }
 
 /// The signals of a run as CSV, one row per sample.
-pub fn signals_csv(r: &CaseResult) -> String {
-    let Some(outcome) = &r.outcome else { return String::new() };
+pub fn signals_csv(outcome: &crate::run::Outcome) -> String {
     let m = outcome.trace.first().map_or(0, |row| row.u.len());
     let mut s = String::from("t,ref_x,ref_y,ref_z,tool_x,tool_y,tool_z,error_mm");
     for (prefix, count) in [("u_ffw", m), ("u", m), ("qm_ref", m), ("qm", m)] {

@@ -119,6 +119,8 @@ pub struct Outcome {
     pub max_path_error_motion: f64,
     /// Largest path error over the whole run, settling included.
     pub max_path_error_whole_run: f64,
+    /// Largest error of an orientation output (rad) over the whole run.
+    pub max_orientation_error: f64,
     /// Samples (one row per sample instant; errors also checked between samples).
     pub trace: Vec<TraceRow>,
 }
@@ -136,6 +138,9 @@ pub struct LoopSetup<'a, const M: usize> {
     pub points: usize,
     /// Plant integrator accuracy.
     pub accuracy: Accuracy,
+    /// Path time of sample 0 (negative for a feedforward that starts before
+    /// the path, with pre-actuation); the plant rests at the path's start.
+    pub start: f64,
 }
 
 fn recast<const A: usize, const B: usize>(v: &SVector<f64, A>) -> SVector<f64, B> {
@@ -154,8 +159,9 @@ pub fn closed_loop<P: Model<N, M>, const N: usize, const M: usize, const MF: usi
     if MF != M {
         return Err(format!("the feedforward has {MF} motors, the plant {M}"));
     }
-    let z0 = map.outputs(&path.at(0.0)[0], false);
+    let z0 = map.outputs(&path.at(setup.start)[0], false);
     let x0 = initial_state_at_rest(&plant, &z0, guess).map_err(|e| format!("plant initial state: {e}"))?;
+    // the plant's clock starts at 0 at sample 0
     let mut sim = Plant::new(plant, x0, 0.0, setup.accuracy);
     let u_ffw: Vec<SVector<f64, M>> = refs.held.iter().map(recast).collect();
     let q_ref: Vec<SVector<f64, M>> = refs.q_m.iter().map(recast).collect();
@@ -166,10 +172,10 @@ pub fn closed_loop<P: Model<N, M>, const N: usize, const M: usize, const MF: usi
         let e2: f64 = positions.iter().flatten().map(|&i| (tool[i] - reference[i]).powi(2)).sum();
         (reference, e2.sqrt())
     };
-    let (mut motion, mut whole) = (0.0_f64, 0.0_f64);
+    let (mut motion, mut whole, mut orientation) = (0.0_f64, 0.0_f64, 0.0_f64);
     let mut trace = Vec::with_capacity(u_ffw.len());
     for (n, reference_q_m) in q_ref.iter().enumerate().take(u_ffw.len() - 1) {
-        let t = n as f64 * setup.h;
+        let t = n as f64 * setup.h + setup.start;
         let x = *sim.state();
         let held = u_ffw[n];
         let u = match pid.as_mut() {
@@ -189,14 +195,22 @@ pub fn closed_loop<P: Model<N, M>, const N: usize, const M: usize, const MF: usi
             q_m: x.q_m.as_slice().to_vec(),
         });
         let points = sim.advance(&u, setup.h, setup.points).map_err(|e| e.to_string())?;
-        for (tp, xp) in points {
+        for (clock, xp) in points {
+            let tp = clock + setup.start;
             let tool = sim.robot().tool_pose(&xp.q_a).0;
             let (_, e) = error_at(tp, &tool);
             whole = whole.max(e);
             if tp <= setup.motion_end + 1e-12 {
                 motion = motion.max(e);
             }
+            let outputs = sim.robot().output(&xp.q_a);
+            let held = map.outputs(&tool, false);
+            for (i, axis) in positions.iter().enumerate() {
+                if axis.is_none() {
+                    orientation = orientation.max((outputs[i] - held[i]).abs());
+                }
+            }
         }
     }
-    Ok(Outcome { max_path_error_motion: motion, max_path_error_whole_run: whole, trace })
+    Ok(Outcome { max_path_error_motion: motion, max_path_error_whole_run: whole, max_orientation_error: orientation, trace })
 }

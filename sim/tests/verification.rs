@@ -42,7 +42,7 @@ fn open_loop_error(path: &CirclePath, h: f64, order: usize, hold: Hold, startup:
     let z = sample_outputs(path, &map, h, (motion_end / h).ceil() as usize + 4);
     let guess = start_configuration();
     let (refs, _) = dae_references(Planar5dof::nominal(), &z, h, order, startup, hold, &guess).unwrap();
-    let setup = LoopSetup { h, pid: None, motion_end, points: 2, accuracy: Accuracy::default() };
+    let setup = LoopSetup { h, pid: None, motion_end, points: 2, accuracy: Accuracy::default(), start: 0.0 };
     closed_loop(Planar5dof::nominal(), &guess, path, &map, &refs, &setup).unwrap().max_path_error_motion
 }
 

@@ -1,0 +1,253 @@
+//! The non-minimum-phase comparison (`flexdae demo-industrial`): a robot with
+//! unstable zero dynamics tracks a circle in a tilted plane, tool orientation
+//! held, under the motor PID, with the noncausal (offline) and the preview
+//! (controller) stable-inversion feedforward, the causal DAE feedforward, and
+//! PID alone (with the static torques and motor positions of each reference
+//! point), for several tool masses.
+
+use crate::experiment::{PathSpec, PidSpec};
+use crate::hold::Hold;
+use crate::path::{CirclePath, OutputMap};
+use crate::pid::PidGains;
+use crate::plant::Accuracy;
+use crate::profile::{PolynomialStep, SnapProfile};
+use crate::run::{LoopSetup, Outcome, References, closed_loop, sample_outputs};
+use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
+use flexdae_model::{Model, State};
+use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
+use nalgebra::{SVector, Vector3};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// An experiment file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InversionExperiment {
+    /// Robot spec, relative to the experiment file.
+    pub robot: PathBuf,
+    /// The parameter whose value the tool-mass cases scale.
+    pub tool_mass_parameter: String,
+    /// Arm positions near the start (the rest state's branch).
+    pub initial_configuration: Vec<f64>,
+    /// The circle.
+    pub path: PathSpec,
+    /// With a value `n`: the path angle is the polynomial step whose first `n`
+    /// derivatives vanish at both ends, its peak speed `path.speed`
+    /// (`path.acceleration` and `ramp_time` then unused); without, the
+    /// S-curve profile with jumps in snap.
+    #[serde(default)]
+    pub smoothness: Option<usize>,
+    /// Sample time, s.
+    pub h: f64,
+    /// BDF order of the feedforwards.
+    pub order: usize,
+    /// Time simulated after the motion, s.
+    pub settle_time: f64,
+    /// Plant tool mass over the model's, e.g. `[1.0, 0.9, 1.1]`.
+    pub tool_mass_factors: Vec<f64>,
+    /// Motor PID.
+    pub pid: PidSpec,
+    /// Points per sample interval at which the errors are checked.
+    pub points_per_sample: usize,
+}
+
+impl InversionExperiment {
+    /// Read an experiment file; the error names the file and the field.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        experiment.robot = base.join(&experiment.robot);
+        experiment.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(experiment)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let positive = |name: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{name}: must be positive (got {v})")) };
+        positive("h", self.h)?;
+        positive("path.radius", self.path.radius)?;
+        positive("path.turns", self.path.turns)?;
+        positive("pid.bandwidth", self.pid.bandwidth)?;
+        for f in &self.tool_mass_factors {
+            positive("tool_mass_factors", *f)?;
+        }
+        if !(self.settle_time.is_finite() && self.settle_time >= 0.0) {
+            return Err(format!("settle_time: must be >= 0 (got {})", self.settle_time));
+        }
+        if !(1..=6).contains(&self.order) {
+            return Err(format!("order: must be 1 to 6 (got {})", self.order));
+        }
+        if self.points_per_sample == 0 {
+            return Err("points_per_sample: must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// One method under one tool mass.
+#[derive(Debug, Clone, Serialize)]
+pub struct InversionCase {
+    /// `noncausal`, `preview`, `causal-bdfK`, `pid`.
+    pub method: String,
+    /// Plant tool mass over the model's.
+    pub tool_mass_factor: f64,
+    /// Largest path error during the motion, mm (`None`: the feedforward failed).
+    pub max_path_error_mm: Option<f64>,
+    /// Largest orientation error over the run, mrad.
+    pub max_orientation_error_mrad: Option<f64>,
+    /// Largest held feedforward torque of any motor (what the motor gets), N m.
+    pub peak_torque_nm: Option<f64>,
+    /// How long before the motion the feedforward starts, ms.
+    pub pre_actuation_ms: f64,
+    /// Why the feedforward has no result.
+    pub failure: Option<String>,
+    /// The run (for plots).
+    #[serde(skip)]
+    pub outcome: Option<Outcome>,
+}
+
+/// A feedforward ready for the loop: its references and the path time of sample 0.
+struct Feedforward<const M: usize> {
+    references: References<M>,
+    start: f64,
+}
+
+fn references<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, h: f64, u: Vec<SVector<f64, M>>, states: &[State<N, M>]) -> References<M> {
+    References {
+        held: Hold::Corrected.staircase(robot, h, &u, states),
+        u,
+        q_m: states.iter().map(|x| x.q_m).collect(),
+        max_constraint_residual: 0.0,
+        mean_iterations: 0.0,
+    }
+}
+
+/// The circle through the tool point of the start configuration, its output map and the guess.
+pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(
+    experiment: &InversionExperiment,
+    robot: &R,
+) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
+    if experiment.initial_configuration.len() != N {
+        return Err(format!("initial_configuration: {} values for a robot with {N} arm DOFs", experiment.initial_configuration.len()));
+    }
+    let guess = SVector::<f64, N>::from_column_slice(&experiment.initial_configuration);
+    let p = &experiment.path;
+    let angle = 2.0 * std::f64::consts::PI * p.turns;
+    let (start, toward, heading) = (robot.tool_pose(&guess).0, Vector3::from(p.toward_centre), Vector3::from(p.heading));
+    let path = match experiment.smoothness {
+        Some(n) => {
+            // p'(1/2) = (2n+1)! / (n!^2 4^n): the duration that peaks at the speed
+            let peak_slope = (1..=n).fold(1.0, |acc, i| acc * (n + i) as f64 / i as f64 / 4.0) * (2 * n + 1) as f64;
+            let duration = angle * p.radius * peak_slope / p.speed;
+            CirclePath::through(start, toward, heading, p.radius, PolynomialStep::new(angle, duration, n))
+        }
+        None => {
+            let profile = SnapProfile::new(angle, p.speed / p.radius, p.acceleration / p.radius, p.ramp_time).map_err(|e| format!("path: {e}"))?;
+            CirclePath::through(start, toward, heading, p.radius, profile)
+        }
+    };
+    Ok((guess, path, OutputMap::new(R::INFO.outputs, &robot.output(&guess))))
+}
+
+/// Every method and tool mass of the experiment.
+pub fn run_inversion_experiment<R: Model<N, M>, const N: usize, const M: usize>(
+    experiment: &InversionExperiment,
+    robot: &R,
+) -> Result<(CirclePath, Vec<InversionCase>), String> {
+    let (guess, path, map) = setup(experiment, robot)?;
+    let h = experiment.h;
+    let motion_end = path.duration();
+    let z = sample_outputs(&path, &map, h, ((motion_end + experiment.settle_time) / h).ceil() as usize);
+    let mass_index = R::INFO
+        .parameter_index(&experiment.tool_mass_parameter)
+        .ok_or_else(|| format!("tool_mass_parameter: the robot has no parameter {}", experiment.tool_mass_parameter))?;
+    let x0 = initial_state_at_rest(robot, &z[0], &guess).map_err(|e| format!("initial state: {e}"))?;
+    let inertia = robot.dynamics_terms(&x0).m_m;
+    let gains: [PidGains; M] = std::array::from_fn(|j| PidGains::triple_pole(inertia[j], experiment.pid.bandwidth));
+    let methods: [(String, Result<Feedforward<M>, String>); 4] = [
+        ("noncausal".into(), noncausal(robot, experiment, &z, &guess)),
+        ("preview".into(), preview(robot, experiment, &z, &x0)),
+        (format!("causal-bdf{}", experiment.order), causal(robot, experiment, &z, &x0)),
+        ("pid".into(), pid_alone(robot, h, &z, &x0)),
+    ];
+    let mut cases = Vec::new();
+    for (method, feedforward) in methods {
+        for &factor in &experiment.tool_mass_factors {
+            let case = match &feedforward {
+                Ok(ffw) => {
+                    let mut params = robot.parameters().to_vec();
+                    params[mass_index] *= factor;
+                    let plant = R::from_parameters(&params).map_err(|e| e.to_string())?;
+                    let setup = LoopSetup { h, pid: Some(&gains), motion_end, points: experiment.points_per_sample, accuracy: Accuracy::default(), start: ffw.start };
+                    let outcome = closed_loop(plant, &guess, &path, &map, &ffw.references, &setup).map_err(|e| format!("{method}: {e}"))?;
+                    let peak = ffw.references.held.iter().map(|u| u.amax()).fold(0.0, f64::max);
+                    InversionCase {
+                        method: method.clone(),
+                        tool_mass_factor: factor,
+                        max_path_error_mm: Some(outcome.max_path_error_motion * 1e3),
+                        max_orientation_error_mrad: Some(outcome.max_orientation_error * 1e3),
+                        peak_torque_nm: Some(peak),
+                        pre_actuation_ms: -ffw.start * 1e3,
+                        failure: None,
+                        outcome: Some(outcome),
+                    }
+                }
+                Err(why) => InversionCase {
+                    method: method.clone(),
+                    tool_mass_factor: factor,
+                    max_path_error_mm: None,
+                    max_orientation_error_mrad: None,
+                    peak_torque_nm: None,
+                    pre_actuation_ms: 0.0,
+                    failure: Some(why.clone()),
+                    outcome: None,
+                },
+            };
+            cases.push(case);
+        }
+    }
+    Ok((path, cases))
+}
+
+fn noncausal<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &InversionExperiment, z: &[SVector<f64, M>], guess: &SVector<f64, N>) -> Result<Feedforward<M>, String> {
+    let options = NoncausalOptions { post_actuation: Some(0.0), ..NoncausalOptions::default() };
+    let solution = solve_noncausal(robot, e.h, e.order, z, guess, &options).map_err(|err| err.to_string())?;
+    Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: solution.t[0] })
+}
+
+fn preview<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &InversionExperiment, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, String> {
+    let probe = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], 0.0, None).map_err(|err| err.to_string())?;
+    let p = probe.preview();
+    let start = -(p as f64) * e.h;
+    let mut solver = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], start, None).map_err(|err| err.to_string())?;
+    let (mut u, mut states) = (vec![robot.motor_torque(x0, &SVector::zeros())], vec![*x0]);
+    for k in 1..z.len() + p {
+        let sample = solver.step(&z[k.min(z.len() - 1)]).map_err(|err| err.to_string())?;
+        u.push(sample.u);
+        states.push(sample.state);
+    }
+    Ok(Feedforward { references: references(robot, e.h, u, &states), start })
+}
+
+fn causal<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &InversionExperiment, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, String> {
+    let solution = solve_trajectory(robot.clone(), e.h, e.order, *x0, 0.0, z, Options::default())
+        .map_err(|err| err.to_string())?
+        .map_err(|err| err.error.to_string())?;
+    Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: 0.0 })
+}
+
+/// PID alone: the static torque and motor position of each reference point
+/// (the robot at rest there, gravity and springs balanced), no dynamics.
+fn pid_alone<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, h: f64, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, String> {
+    let mut states = Vec::with_capacity(z.len());
+    let mut previous = x0.q_a;
+    for zk in z {
+        let x = initial_state_at_rest(robot, zk, &previous).map_err(|err| err.to_string())?;
+        previous = x.q_a;
+        states.push(x);
+    }
+    let u: Vec<SVector<f64, M>> = states.iter().map(|x| robot.motor_torque(x, &SVector::zeros())).collect();
+    let mut refs = references(robot, h, u, &states);
+    refs.held = refs.u.clone();
+    Ok(Feedforward { references: refs, start: 0.0 })
+}
