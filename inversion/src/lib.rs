@@ -137,6 +137,9 @@ const STAGNATION: f64 = 0.3;
 const NOISE_CEILING: f64 = 1e-9;
 const KEPT_NOISE_CEILING: f64 = 1e-11;
 
+/// The largest Newton matrix of a window built (its banded storage and factors).
+const MAX_MATRIX_BYTES: f64 = 8e9;
+
 /// Samples between the rest states of the start guess.
 const GUESS_STRIDE: usize = 8;
 
@@ -196,6 +199,20 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     }
     let (n_pre, n_post) = (samples(pre, h), samples(post, h));
     let depth = beta.len() - 1;
+    let unknowns = N * (depth + n_pre + z.len() + n_post);
+    // banded storage with room for the fill, and the lower factor: about 4 lower bandwidths a row
+    let bytes = unknowns as f64 * (4 * depth * N + 4 * N) as f64 * 8.0;
+    if bytes > MAX_MATRIX_BYTES {
+        return Err(NoncausalError::Input(format!(
+            "the window of {:.3} s before, {:.3} s of path and {:.3} s after needs a Newton matrix of {:.1} GB (more than {:.0} GB): \
+             shorten it with --pre-actuation / --post-actuation or split the path",
+            n_pre as f64 * h,
+            z.len() as f64 * h,
+            n_post as f64 * h,
+            bytes / 1e9,
+            MAX_MATRIX_BYTES / 1e9
+        )));
+    }
     // window samples: history (the last of which is t = -T_pre), pre, path, post
     let held_start = depth - 1 + n_pre;
     let window: Vec<SVector<f64, M>> = (0..held_start).map(|_| z[0]).chain(z.iter().copied()).chain((0..n_post).map(|_| z[z.len() - 1])).collect();
@@ -220,7 +237,9 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
     let mut q = vec![first.q_a; horizon.z.len()];
     let (mut previous, mut previous_at) = (first.q_a, 0);
     for n in (GUESS_STRIDE..last).step_by(GUESS_STRIDE).chain(std::iter::once(last)) {
-        let rest = initial_state_at_rest(horizon.robot, &horizon.z[n], &previous).map_err(NoncausalError::Rest)?.q_a;
+        // a point without a rest state near the last (a fast pass through a
+        // singular-looking region) keeps the last: Newton starts from there
+        let rest = initial_state_at_rest(horizon.robot, &horizon.z[n], &previous).map_or(previous, |x| x.q_a);
         for (j, qj) in q.iter_mut().enumerate().take(n + 1).skip(previous_at + 1) {
             let w = (j - previous_at) as f64 / (n - previous_at) as f64;
             *qj = previous * (1.0 - w) + rest * w;
