@@ -3,10 +3,12 @@
 # about x, tool orientation held, at up to 0.5 m/s (a C^6 turn: path
 # acceleration up to 2.3 m/s^2, as in dispensing), under a diagonal PID on the
 # motor angles. Compared: the noncausal (offline) and the preview (controller)
-# stable-inversion feedforward, the causal DAE feedforward, and PID alone (with
-# each reference point's static torques and motor positions), with the tool
-# mass nominal and +-10 %. Paths are relative to this file.
+# stable-inversion feedforward, the causal DAE feedforward, the flexible-joint
+# feedforward (the twin without the bearing and bending rotations), and PID
+# alone (with each reference point's static torques and motor positions), with
+# the tool mass nominal and +-10 %. Paths are relative to this file.
 robot: ../robot-specs/industrial6.yaml
+flexible_joint_robot: ../robot-specs/industrial6_fj.yaml
 tool_mass_parameter: flange.mass
 # actuated axes at 0.3 rad, elastic DOFs at rest (their static deflection is solved)
 initial_configuration: [0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.3, 0.3]

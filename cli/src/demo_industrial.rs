@@ -1,7 +1,7 @@
 //! `flexdae demo-industrial`: a non-minimum-phase robot under stable-inversion
 //! feedforward, from an experiment file (`sim::inversion_experiment`).
 
-use crate::robot::resolve;
+use crate::robot::{Resolved, resolve};
 use flexdae_model::Model;
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::inversion_experiment::{InversionCase, InversionExperiment, run_inversion_experiment};
@@ -13,14 +13,38 @@ use std::path::Path;
 struct Demo<'a> {
     experiment: &'a InversionExperiment,
     out: &'a Path,
+    flexible_joint: Option<&'a Resolved>,
+}
+
+/// Visits the flexible-joint model once the main robot is known.
+struct WithRobot<'a, R, const N: usize, const M: usize> {
+    demo: &'a Demo<'a>,
+    robot: R,
 }
 
 impl RobotVisitor for &Demo<'_> {
     type Output = Result<String, String>;
 
     fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
+        match self.flexible_joint {
+            Some(fj) => fj.visit(WithRobot::<R, N, M> { demo: self, robot }),
+            None => self.run::<R, R, N, M, N, M>(&robot, None),
+        }
+    }
+}
+
+impl<R: Model<N, M>, const N: usize, const M: usize> RobotVisitor for WithRobot<'_, R, N, M> {
+    type Output = Result<String, String>;
+
+    fn visit<const NJ: usize, const MJ: usize, J: Model<NJ, MJ>>(self, fj: J) -> Self::Output {
+        self.demo.run::<R, J, N, M, NJ, MJ>(&self.robot, Some(&fj))
+    }
+}
+
+impl Demo<'_> {
+    fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const NJ: usize, const MJ: usize>(&self, robot: &R, fj: Option<&J>) -> Result<String, String> {
         let clock = std::time::Instant::now();
-        let (path, cases) = run_inversion_experiment(self.experiment, &robot)?;
+        let (path, cases) = run_inversion_experiment::<R, J, N, M, NJ, MJ>(self.experiment, robot, fj)?;
         let mut summary = table::<N, M, R>(self.experiment, &cases);
         report::write(&self.out.join("results.json"), &(serde_json::to_string_pretty(&cases).map_err(|e| e.to_string())? + "\n"))?;
         report::write(&self.out.join("table.txt"), &summary)?;
@@ -104,5 +128,6 @@ fn plots<const M: usize>(out: &Path, path: &CirclePath, cases: &[InversionCase],
 pub fn run(experiment_path: &Path, out: &Path) -> Result<String, String> {
     let experiment = InversionExperiment::load(experiment_path)?;
     let robot = resolve(&experiment.robot)?;
-    robot.visit(&Demo { experiment: &experiment, out })
+    let flexible_joint = experiment.flexible_joint_robot.as_deref().map(resolve).transpose()?;
+    robot.visit(&Demo { experiment: &experiment, out, flexible_joint: flexible_joint.as_ref() })
 }

@@ -1,6 +1,6 @@
 //! `flexdae demo-industrial` on a short version of the industrial experiment:
-//! the stable-inversion feedforwards track where the causal one fails and
-//! PID alone lags far behind.
+//! the stable-inversion feedforwards track where the causal one fails, and
+//! the flexible-joint feedforward and PID alone lag behind.
 
 use serde_json::Value;
 use std::path::Path;
@@ -15,6 +15,7 @@ fn stable_inversion_tracks_the_industrial_robot_where_causal_feedforward_fails()
     let full = std::fs::read_to_string(repo.join("experiments/industrial.yaml")).unwrap();
     let short = full
         .replace("robot: ../robot-specs/industrial6.yaml", &format!("robot: {}", repo.join("robot-specs/industrial6.yaml").display()))
+        .replace("flexible_joint_robot: ../robot-specs/industrial6_fj.yaml", &format!("flexible_joint_robot: {}", repo.join("robot-specs/industrial6_fj.yaml").display()))
         .replace("radius: 0.05", "radius: 0.02")
         .replace("speed: 0.5", "speed: 0.2")
         .replace("acceleration: 5.0", "acceleration: 4.0")
@@ -39,7 +40,7 @@ fn stable_inversion_tracks_the_industrial_robot_where_causal_feedforward_fails()
     assert!(case("noncausal")["pre_actuation_ms"].as_f64().unwrap() > 10.0);
     assert!(error("preview") < 0.05, "{cases:?}");
     assert!(case("causal-bdf4")["failure"].as_str().is_some_and(|why| why.contains("t = ")), "{cases:?}");
-    assert!(error("pid") > 100.0 * error("preview"), "{cases:?}");
+    assert!(error("fjffw") > 10.0 * error("preview") && error("pid") > 100.0 * error("preview"), "{cases:?}");
     for file in ["table.txt", "path_plane.svg", "path_error.svg", "torques.svg", "signals/noncausal_mass100pct.csv"] {
         assert!(dir.join(file).exists(), "{file}");
     }

@@ -1,9 +1,9 @@
 //! The non-minimum-phase comparison (`flexdae demo-industrial`): a robot with
 //! unstable zero dynamics tracks a circle in a tilted plane, tool orientation
 //! held, under the motor PID, with the noncausal (offline) and the preview
-//! (controller) stable-inversion feedforward, the causal DAE feedforward, and
-//! PID alone (with the static torques and motor positions of each reference
-//! point), for several tool masses.
+//! (controller) stable-inversion feedforward, the causal DAE feedforward, the
+//! flexible-joint feedforward, and PID alone (with the static torques and
+//! motor positions of each reference point), for several tool masses.
 
 use crate::experiment::{PathSpec, PidSpec};
 use crate::hold::Hold;
@@ -25,6 +25,10 @@ use std::path::{Path, PathBuf};
 pub struct InversionExperiment {
     /// Robot spec, relative to the experiment file.
     pub robot: PathBuf,
+    /// Its flexible-joint twin (the unactuated DOFs rigid), for the
+    /// flexible-joint feedforward; relative to the experiment file.
+    #[serde(default)]
+    pub flexible_joint_robot: Option<PathBuf>,
     /// The parameter whose value the tool-mass cases scale.
     pub tool_mass_parameter: String,
     /// Arm positions near the start (the rest state's branch).
@@ -58,6 +62,7 @@ impl InversionExperiment {
         let mut experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         let base = path.parent().unwrap_or(Path::new("."));
         experiment.robot = base.join(&experiment.robot);
+        experiment.flexible_joint_robot = experiment.flexible_joint_robot.map(|p| base.join(p));
         experiment.check().map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(experiment)
     }
@@ -87,7 +92,7 @@ impl InversionExperiment {
 /// One method under one tool mass.
 #[derive(Debug, Clone, Serialize)]
 pub struct InversionCase {
-    /// `noncausal`, `preview`, `causal-bdfK`, `pid`.
+    /// `noncausal`, `preview`, `causal-bdfK`, `fjffw`, `pid`.
     pub method: String,
     /// Plant tool mass over the model's.
     pub tool_mass_factor: f64,
@@ -149,11 +154,17 @@ pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(
     Ok((guess, path, OutputMap::new(R::INFO.outputs, &robot.output(&guess))))
 }
 
-/// Every method and tool mass of the experiment.
-pub fn run_inversion_experiment<R: Model<N, M>, const N: usize, const M: usize>(
+/// Every method and tool mass of the experiment; `flexible_joint` adds the
+/// flexible-joint feedforward (its model's motors must be the robot's).
+pub fn run_inversion_experiment<R, J, const N: usize, const M: usize, const NJ: usize, const MJ: usize>(
     experiment: &InversionExperiment,
     robot: &R,
-) -> Result<(CirclePath, Vec<InversionCase>), String> {
+    flexible_joint: Option<&J>,
+) -> Result<(CirclePath, Vec<InversionCase>), String>
+where
+    R: Model<N, M>,
+    J: Model<NJ, MJ>,
+{
     let (guess, path, map) = setup(experiment, robot)?;
     let h = experiment.h;
     let motion_end = path.duration();
@@ -164,12 +175,15 @@ pub fn run_inversion_experiment<R: Model<N, M>, const N: usize, const M: usize>(
     let x0 = initial_state_at_rest(robot, &z[0], &guess).map_err(|e| format!("initial state: {e}"))?;
     let inertia = robot.dynamics_terms(&x0).m_m;
     let gains: [PidGains; M] = std::array::from_fn(|j| PidGains::triple_pole(inertia[j], experiment.pid.bandwidth));
-    let methods: [(String, Result<Feedforward<M>, String>); 4] = [
+    let mut methods: Vec<(String, Result<Feedforward<M>, String>)> = vec![
         ("noncausal".into(), noncausal(robot, experiment, &z, &guess)),
         ("preview".into(), preview(robot, experiment, &z, &x0)),
         (format!("causal-bdf{}", experiment.order), causal(robot, experiment, &z, &x0)),
-        ("pid".into(), pid_alone(robot, h, &z, &x0)),
     ];
+    if let Some(fj) = flexible_joint {
+        methods.push(("fjffw".into(), flexible_joint_feedforward::<R, J, N, M, NJ, MJ>(fj, experiment, &z, &guess)));
+    }
+    methods.push(("pid".into(), pid_alone(robot, h, &z, &x0)));
     let mut cases = Vec::new();
     for (method, feedforward) in methods {
         for &factor in &experiment.tool_mass_factors {
@@ -234,6 +248,44 @@ fn causal<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &Inversi
         .map_err(|err| err.to_string())?
         .map_err(|err| err.error.to_string())?;
     Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: 0.0 })
+}
+
+fn recast<const A: usize, const B: usize>(v: &SVector<f64, A>) -> SVector<f64, B> {
+    SVector::from_column_slice(v.as_slice())
+}
+
+/// The causal feedforward of the flexible-joint twin (its DOFs the robot's
+/// actuated ones), its torques and motor references for the full robot.
+fn flexible_joint_feedforward<R, J, const N: usize, const M: usize, const NJ: usize, const MJ: usize>(
+    fj: &J,
+    e: &InversionExperiment,
+    z: &[SVector<f64, M>],
+    guess: &SVector<f64, N>,
+) -> Result<Feedforward<M>, String>
+where
+    R: Model<N, M>,
+    J: Model<NJ, MJ>,
+{
+    if MJ != M || J::INFO.motors != R::INFO.motors {
+        return Err(format!("the flexible-joint model's motors {:?} are not the robot's {:?}", J::INFO.motors, R::INFO.motors));
+    }
+    let fj_guess = SVector::<f64, NJ>::from_fn(|i, _| {
+        R::INFO.dofs.iter().position(|d| Some(d) == J::INFO.dofs.get(i)).map_or(0.0, |k| guess[k])
+    });
+    let zj: Vec<SVector<f64, MJ>> = z.iter().map(recast).collect();
+    let x0 = initial_state_at_rest(fj, &zj[0], &fj_guess).map_err(|err| err.to_string())?;
+    let solution = solve_trajectory(fj.clone(), e.h, e.order, x0, 0.0, &zj, Options::default())
+        .map_err(|err| err.to_string())?
+        .map_err(|err| err.error.to_string())?;
+    let held = Hold::Corrected.staircase(fj, e.h, &solution.u, &solution.states);
+    let references = References {
+        held: held.iter().map(recast).collect(),
+        u: solution.u.iter().map(recast).collect(),
+        q_m: solution.states.iter().map(|x| recast(&x.q_m)).collect(),
+        max_constraint_residual: 0.0,
+        mean_iterations: 0.0,
+    };
+    Ok(Feedforward { references, start: 0.0 })
 }
 
 /// PID alone: the static torque and motor position of each reference point

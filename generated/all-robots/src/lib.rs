@@ -7,6 +7,7 @@ use flexdae_model::{Model, ParameterError, RobotInfo};
 /// Static descriptions of all generated robots, sorted by name.
 pub static ROBOTS: &[&RobotInfo] = &[
     &flexdae_industrial6::INFO,
+    &flexdae_industrial6_fj::INFO,
     &flexdae_planar5dof::INFO,
     &flexdae_planar5dof_fj::INFO,
     &flexdae_spatial3r::INFO,
@@ -40,6 +41,12 @@ pub fn visit<V: RobotVisitor>(
         "industrial6" => {
             Some(
                 flexdae_industrial6::Industrial6::from_parameters(parameters)
+                    .map(|r| visitor.visit(r)),
+            )
+        }
+        "industrial6_fj" => {
+            Some(
+                flexdae_industrial6_fj::Industrial6Fj::from_parameters(parameters)
                     .map(|r| visitor.visit(r)),
             )
         }
