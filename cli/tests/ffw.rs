@@ -27,22 +27,27 @@ fn reference(h: f64, samples: usize, far: bool) -> String {
     s
 }
 
-fn ffw(dir: &Path, reference: &str, h: &str, extra: &[&str]) -> (Output, PathBuf) {
-    let input = dir.join("z.csv");
+/// `flexdae ffw` of `robot-specs/SPEC` on `dir/z.csv`, written to `dir/out.csv`.
+fn ffw_of(spec: &str, dir: &Path, h: &str, extra: &[&str]) -> (Output, PathBuf) {
     let out = dir.join("out.csv");
-    std::fs::write(&input, reference).unwrap();
     let output = Command::new(env!("CARGO_BIN_EXE_flexdae"))
         .args(["ffw", "--spec"])
-        .arg(repo().join("robot-specs/planar5dof.yaml"))
+        .arg(repo().join("robot-specs").join(spec))
         .arg("--reference")
-        .arg(&input)
+        .arg(dir.join("z.csv"))
         .args(["--h", h, "--out"])
         .arg(&out)
-        .args(["--initial-configuration", "0,0.3,0"])
         .args(extra)
         .output()
         .unwrap();
     (output, out)
+}
+
+/// The planar robot's feedforward of the reference text `reference`.
+fn ffw(dir: &Path, reference: &str, h: &str, extra: &[&str]) -> (Output, PathBuf) {
+    std::fs::write(dir.join("z.csv"), reference).unwrap();
+    let extra: Vec<&str> = ["--initial-configuration", "0,0.3,0"].iter().chain(extra).copied().collect();
+    ffw_of("planar5dof.yaml", dir, h, &extra)
 }
 
 #[test]
@@ -127,15 +132,7 @@ fn a_failure_on_a_non_minimum_phase_path_says_so() {
         reference += &(row.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(",") + "\n");
     }
     std::fs::write(dir.join("z.csv"), reference).unwrap();
-    let output = Command::new(env!("CARGO_BIN_EXE_flexdae"))
-        .args(["ffw", "--spec"])
-        .arg(repo().join("robot-specs/spatial3r.yaml"))
-        .arg("--reference")
-        .arg(dir.join("z.csv"))
-        .args(["--h", "0.0005", "--out"])
-        .arg(dir.join("out.csv"))
-        .output()
-        .unwrap();
+    let (output, _) = ffw_of("spatial3r.yaml", &dir, "0.0005", &[]);
     assert_eq!(output.status.code(), Some(2));
     let message = String::from_utf8_lossy(&output.stderr);
     assert!(message.contains("t = ") && message.contains("zero dynamics there are unstable"), "{message}");
@@ -154,18 +151,7 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
         reference += &format!("{:e},{:e},{:e},{:e}\n", k as f64 * 0.0005, start[0], start[1] + 0.02 * p, start[2] + 0.01 * p);
     }
     std::fs::write(dir.join("z.csv"), reference).unwrap();
-    let run = |extra: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_flexdae"))
-            .args(["ffw", "--spec"])
-            .arg(repo().join("robot-specs/spatial3r.yaml"))
-            .arg("--reference")
-            .arg(dir.join("z.csv"))
-            .args(["--h", "0.0005", "--out"])
-            .arg(dir.join("out.csv"))
-            .args(extra)
-            .output()
-            .unwrap()
-    };
+    let run = |extra: &[&str]| ffw_of("spatial3r.yaml", &dir, "0.0005", extra).0;
     assert_eq!(run(&[]).status.code(), Some(2), "the causal feedforward should fail on this move");
     // the controller's preview solver on the same move: 20 ms ahead, rows from -20 ms
     let preview = run(&["--preview", "--preview-time", "0.02"]);

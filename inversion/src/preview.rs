@@ -89,20 +89,8 @@ pub struct Preview<R, const N: usize, const M: usize> {
     z_rest: SVector<f64, M>,
     /// Row scales of the elastic equations (their rest iteration matrix).
     scales: SVector<f64, N>,
-    /// The elastic-row combinations kept, `(f - n_u) x f`, on scaled rows.
-    kept: DMatrix<f64>,
-    /// `W_i T^T`, `n_u x N`: sample `n - i`'s share of `xi_n`.
-    unstable_of_sample: Vec<DMatrix<f64>>,
-    /// `-W_0 R_0^-1 G_i`, `n_u x M`: `b_n = sum_i H_i dz_{n-i}`.
-    drive: Vec<DMatrix<f64>>,
-    /// `Lambda^-j`, `j = 1..=P`.
-    lambda_powers: Vec<DMatrix<f64>>,
-    /// `Lambda` (`xi_n = Lambda xi_{n-1} + b_n`), and `sum_j Lambda^-j` over the preview.
-    lambda: DMatrix<f64>,
-    preview_sum: DMatrix<f64>,
-    /// `W_0 R~_0^-1`: the scaled elastic residual at a solved sample as the
-    /// gap between the imposed `xi` and the one the dynamics would give.
-    correction: DMatrix<f64>,
+    /// The constant matrices from the rest linearisation.
+    coupling: UnstableCoupling,
     /// `xi` of the last solved sample.
     xi: Vec<f64>,
     /// The drive the linearisation misses (`b` of the nonlinear dynamics less
@@ -153,13 +141,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             q_rest: x0.q_a,
             z_rest: z0,
             scales,
-            kept: linear.kept,
-            unstable_of_sample: linear.unstable_of_sample,
-            drive: linear.drive,
-            lambda_powers: linear.lambda_powers,
-            lambda: linear.lambda,
-            preview_sum: linear.preview_sum,
-            correction: linear.correction,
+            coupling: linear,
             xi: vec![0.0; rest.unstable()],
             drive_error: vec![0.0; rest.unstable()],
             q: vec![x0.q_a; depth + 1],
@@ -220,9 +202,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             return;
         }
         let mut gap = [0.0; N];
-        accumulate(&mut gap[..n_u], &self.correction, &elastic[..N - M]);
+        accumulate(&mut gap[..n_u], &self.coupling.correction, &elastic[..N - M]);
         let mut carried = [0.0; N];
-        accumulate(&mut carried[..n_u], &self.lambda, &self.xi);
+        accumulate(&mut carried[..n_u], &self.coupling.lambda, &self.xi);
         for r in 0..n_u {
             self.drive_error[r] = xi[r] - gap[r] - carried[r] - self.b[0][r];
             self.xi[r] = xi[r];
@@ -233,7 +215,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     fn drive_of(&mut self, dz_ahead: &SVector<f64, M>) {
         let len = self.dz.len();
         self.scratch.iter_mut().for_each(|v| *v = 0.0);
-        for (i, h) in self.drive.iter().enumerate() {
+        for (i, h) in self.coupling.drive.iter().enumerate() {
             let dz = if i == 0 { dz_ahead } else { &self.dz[len - i] };
             accumulate(&mut self.scratch, h, dz.as_slice());
         }
@@ -245,7 +227,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     fn unstable_target(&self) -> ([f64; N], [f64; N]) {
         let mut target = [0.0; N];
         let n_u = self.scratch.len();
-        for (j, power) in self.lambda_powers.iter().enumerate() {
+        for (j, power) in self.coupling.lambda_powers.iter().enumerate() {
             // b_{n+2+j}: the kept ones, then the newest
             let b = if j + 1 < self.b.len() { &self.b[j + 1] } else { &self.scratch };
             let mut term = [0.0; N];
@@ -256,7 +238,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         }
         let mut missed = [0.0; N];
         if n_u > 0 {
-            accumulate(&mut missed[..n_u], &self.preview_sum, &self.drive_error);
+            accumulate(&mut missed[..n_u], &self.coupling.preview_sum, &self.drive_error);
         }
         for r in 0..n_u {
             target[r] -= missed[r];
@@ -264,7 +246,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let full = target;
         // less what the history already holds
         let len = self.q.len();
-        for (i, block) in self.unstable_of_sample.iter().enumerate().skip(1) {
+        for (i, block) in self.coupling.unstable_of_sample.iter().enumerate().skip(1) {
             let deviation = self.q[len - i] - self.q_rest;
             let mut share = [0.0; N];
             accumulate(&mut share[..n_u], block, deviation.as_slice());
@@ -294,7 +276,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             let (mut f, mut jacobian) = (SVector::<f64, N>::zeros(), SMatrix::<f64, N, N>::zeros());
             for r in 0..free - n_u {
                 for (e, &k) in self.roles.elastic().iter().enumerate() {
-                    let weight = self.kept[(r, e)] / self.scales[e];
+                    let weight = self.coupling.kept[(r, e)] / self.scales[e];
                     f[r] += weight * system.r[k];
                     for c in 0..N {
                         jacobian[(r, c)] += weight * system.newton_matrix[(k, c)];
@@ -303,7 +285,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             }
             if n_u > 0 {
                 let deviation = q - self.q_rest;
-                let block = &self.unstable_of_sample[0];
+                let block = &self.coupling.unstable_of_sample[0];
                 for r in 0..n_u {
                     let row = free - n_u + r;
                     f[row] = (0..N).map(|c| block[(r, c)] * deviation[c]).sum::<f64>() - target[r];
@@ -381,13 +363,21 @@ fn rest_lead<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, x: &Stat
 }
 
 /// The constant matrices of the preview step, from the rest linearisation.
+#[derive(Debug, Clone)]
 struct UnstableCoupling {
+    /// The elastic-row combinations kept, `(f - n_u) x f`, on scaled rows.
     kept: DMatrix<f64>,
+    /// `W_i T^T`, `n_u x N`: sample `n - i`'s share of `xi_n`.
     unstable_of_sample: Vec<DMatrix<f64>>,
+    /// `-W_0 R_0^-1 G_i`, `n_u x M`: `b_n = sum_i H_i dz_{n-i}`.
     drive: Vec<DMatrix<f64>>,
+    /// `Lambda^-j`, `j = 1..=P`.
     lambda_powers: Vec<DMatrix<f64>>,
+    /// `Lambda` (`xi_n = Lambda xi_{n-1} + b_n`), and `sum_j Lambda^-j` over the preview.
     lambda: DMatrix<f64>,
     preview_sum: DMatrix<f64>,
+    /// `W_0 R~_0^-1`: the scaled elastic residual at a solved sample as the
+    /// gap between the imposed `xi` and the one the dynamics would give.
     correction: DMatrix<f64>,
 }
 

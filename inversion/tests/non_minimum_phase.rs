@@ -5,7 +5,7 @@
 mod support;
 
 use flexdae_inversion::{NoncausalOptions, solve_noncausal};
-use support::closed_loop_errors;
+use support::{actuated_at, closed_loop_errors};
 use flexdae_model::{Model, State};
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
@@ -23,13 +23,7 @@ fn reference(robot: &Spatial3r, guess: &SVector<f64, 8>) -> (Vec<SVector<f64, 3>
 }
 
 fn guess() -> SVector<f64, 8> {
-    let mut g = SVector::zeros();
-    for (k, dof) in Spatial3r::INFO.dofs.iter().enumerate() {
-        if Spatial3r::INFO.motors.contains(dof) {
-            g[k] = 0.3;
-        }
-    }
-    g
+    actuated_at::<Spatial3r, 8, 3>(0.3)
 }
 
 #[test]
@@ -67,12 +61,7 @@ fn the_noncausal_feedforward_inverts_what_the_causal_one_cannot() {
 fn the_industrial_robot_follows_a_move_it_cannot_follow_causally() {
     use flexdae_industrial6::Industrial6;
     let robot = Industrial6::nominal();
-    let mut guess = SVector::<f64, 12>::zeros();
-    for (k, dof) in Industrial6::INFO.dofs.iter().enumerate() {
-        if Industrial6::INFO.motors.contains(dof) {
-            guess[k] = 0.3;
-        }
-    }
+    let guess = actuated_at::<Industrial6, 12, 6>(0.3);
     let start = robot.output(&guess);
     let step = PolynomialStep::new(0.01, 0.2, 6);
     let direction = SVector::<f64, 6>::from([0.6, 0.5, 0.62, 0.0, 0.0, 0.0]);

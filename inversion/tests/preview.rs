@@ -4,7 +4,7 @@
 mod support;
 
 use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
-use support::closed_loop_errors;
+use support::{actuated_at, closed_loop_errors};
 use flexdae_model::Model;
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_spatial3r::Spatial3r;
@@ -13,13 +13,7 @@ use nalgebra::{SVector, Vector3};
 const H: f64 = 0.0005;
 
 fn guess() -> SVector<f64, 8> {
-    let mut g = SVector::zeros();
-    for (k, dof) in Spatial3r::INFO.dofs.iter().enumerate() {
-        if Spatial3r::INFO.motors.contains(dof) {
-            g[k] = 0.3;
-        }
-    }
-    g
+    actuated_at::<Spatial3r, 8, 3>(0.3)
 }
 
 #[test]

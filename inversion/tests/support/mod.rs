@@ -6,6 +6,12 @@ use flexdae_sim::pid::{Pid, PidGains};
 use flexdae_sim::plant::{Accuracy, Plant};
 use nalgebra::SVector;
 
+/// Arm positions with the actuated DOFs at `angle` and the elastic ones at 0:
+/// the start guess of the tests.
+pub fn actuated_at<R: Model<N, M>, const N: usize, const M: usize>(angle: f64) -> SVector<f64, N> {
+    SVector::from_fn(|k, _| if R::INFO.motors.contains(&R::INFO.dofs[k]) { angle } else { 0.0 })
+}
+
 /// Largest error of each output while the plant (from rest at `t0`) is
 /// driven by the held feedforward torques plus a motor PID on the feedforward's
 /// motor references (three poles at -20 rad/s on each motor inertia).
