@@ -5,6 +5,7 @@ use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
 use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
+use flexdae_sim::smoothness::rough_samples;
 use flexdae_solver::{Options, Solution, Startup, initial_state_at_rest, solve_trajectory};
 use nalgebra::SVector;
 use std::fmt::Write as _;
@@ -85,6 +86,8 @@ pub struct Request<'a> {
     pub noncausal: Option<NoncausalOptions>,
     /// The preview solver instead, with this look-ahead (s; `None`: its own choice).
     pub preview: Option<Option<f64>>,
+    /// Solve a reference that [`rough_samples`] finds rough.
+    pub allow_rough: bool,
 }
 
 struct Solve<'a> {
@@ -118,6 +121,9 @@ impl RobotVisitor for Solve<'_> {
     fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
         let request = self.request;
         let z: Vec<SVector<f64, M>> = self.reference.z.iter().map(|v| SVector::from_column_slice(v)).collect();
+        if !request.allow_rough {
+            check_smoothness(&z, &self.reference.t, request.reference)?;
+        }
         let x0 = rest_state(&robot, &z[0], &request.guess)?;
         check_decoupling(&robot, &x0, request.reference)?;
         if let Some(options) = &request.noncausal {
@@ -157,6 +163,37 @@ impl RobotVisitor for Solve<'_> {
             }
         }
     }
+}
+
+/// Refuse a reference with a jump or kink: the samples where its fourth
+/// difference stands out, the worst five.
+fn check_smoothness<const M: usize>(z: &[SVector<f64, M>], t: &[f64], reference: &Path) -> Result<(), String> {
+    let rough = rough_samples(z);
+    if rough.is_empty() {
+        return Ok(());
+    }
+    let lines: Vec<String> = rough
+        .iter()
+        .take(5)
+        .map(|r| {
+            format!(
+                "  line {} (t = {:.6} s): z{} has a fourth difference of {:.3e}, {:.1e} times the path's typical {:.3e}",
+                r.index + 2,
+                t[r.index],
+                r.output + 1,
+                r.fourth_difference,
+                r.fourth_difference / r.typical,
+                r.typical
+            )
+        })
+        .collect();
+    Err(format!(
+        "{}: the reference jumps or kinks at {} samples; the feedforward differentiates it four times, so the torque there \
+         would be meaningless (smooth the path, or pass --allow-rough):\n{}",
+        reference.display(),
+        rough.len(),
+        lines.join("\n")
+    ))
 }
 
 /// Refuse a robot whose motors cannot reach every output direction at the

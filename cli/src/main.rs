@@ -78,6 +78,10 @@ enum Command {
         /// With --preview: the look-ahead, s (default: from the unstable zero dynamics).
         #[arg(long, requires = "preview")]
         preview_time: Option<f64>,
+        /// Go on with a reference whose fourth difference jumps (a glitch or a
+        /// kink: the torque there is meaningless), refused by default.
+        #[arg(long)]
+        allow_rough: bool,
     },
     /// Time the feedforward step over a circle like the paper's (JSON to stdout).
     Bench {
@@ -168,6 +172,7 @@ fn main() -> ExitCode {
             post_actuation,
             preview,
             preview_time,
+            allow_rough,
         } => ffw::run(&ffw::Request {
             spec: &spec,
             reference: &reference,
@@ -175,6 +180,7 @@ fn main() -> ExitCode {
             order: order.unwrap_or(if noncausal || preview { 4 } else { 1 }),
             noncausal: noncausal.then_some(flexdae_inversion::NoncausalOptions { pre_actuation, post_actuation, ..Default::default() }),
             preview: preview.then_some(preview_time),
+            allow_rough,
             startup: match startup {
                 StartupArg::AtRest => flexdae_solver::Startup::AtRest,
                 StartupArg::RampUp => flexdae_solver::Startup::RampUp,

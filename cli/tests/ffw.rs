@@ -73,12 +73,42 @@ fn writes_one_row_per_sample_with_the_documented_header() {
 #[test]
 fn a_failing_sample_is_named_and_the_samples_before_it_kept() {
     let dir = scratch("far");
-    let (output, out) = ffw(&dir, &reference(0.001, 50, true), "0.001", &[]);
+    // the jump out of reach would be refused as rough before any solving
+    let (output, out) = ffw(&dir, &reference(0.001, 50, true), "0.001", &["--allow-rough"]);
     assert_eq!(output.status.code(), Some(2));
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(err.contains("t = 0.050000 s"), "{err}");
     let rows = std::fs::read_to_string(out).unwrap().lines().count();
     assert_eq!(rows, 1 + 50, "header and the 50 samples before the failing one");
+}
+
+/// A 1 mm glitch at one sample (a path file's typo) is refused with its line
+/// and time; `--allow-rough` solves it anyway, and the torque shows why not.
+#[test]
+fn a_glitch_in_the_reference_is_refused() {
+    let dir = scratch("glitch");
+    let clean = reference(0.001, 300, false);
+    let glitched: String = clean
+        .lines()
+        .enumerate()
+        .map(|(i, line)| {
+            if i != 101 {
+                return format!("{line}\n");
+            }
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            format!("{},{},{}\n", v[0], v[1] + 1e-3, v[2])
+        })
+        .collect();
+    let (output, _) = ffw(&dir, &glitched, "0.001", &[]);
+    assert_eq!(output.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("line 102 (t = 0.100000 s): z1 has a fourth difference") && err.contains("--allow-rough"), "{err}");
+    let (clean_run, _) = ffw(&dir, &clean, "0.001", &[]);
+    assert!(clean_run.status.success(), "{}", String::from_utf8_lossy(&clean_run.stderr));
+    let (forced, out) = ffw(&dir, &glitched, "0.001", &["--allow-rough"]);
+    assert!(forced.status.success(), "{}", String::from_utf8_lossy(&forced.stderr));
+    let peak = std::fs::read_to_string(out).unwrap().lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap().abs()).fold(0.0, f64::max);
+    assert!(peak > 1e6, "the glitch's torque: {peak:.3e} N m");
 }
 
 #[test]

@@ -1,0 +1,82 @@
+//! Is a sampled reference smooth enough to invert? The feedforward
+//! differentiates it four times, so a jump or a kink that a path file can hold
+//! (a glitch, a dropped sample, a seam between segments) becomes a torque of
+//! millions of N m. This finds the samples where the fourth difference of an
+//! output stands far above the rest of the path.
+
+use nalgebra::SVector;
+
+/// A sample whose fourth difference is out of line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoughSample {
+    /// Index of the sample at the centre of the difference.
+    pub index: usize,
+    /// Which output.
+    pub output: usize,
+    /// `|Delta^4 z|` there.
+    pub fourth_difference: f64,
+    /// What the path typically has (its 95th percentile, or the rounding floor).
+    pub typical: f64,
+}
+
+/// How many times the typical fourth difference counts as rough.
+pub const ROUGHNESS_FACTOR: f64 = 1e3;
+
+/// The rough samples of `z` (every output, centred fourth differences),
+/// worst first.
+pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>]) -> Vec<RoughSample> {
+    if z.len() < 5 {
+        return Vec::new();
+    }
+    let scale = z.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
+    // the rounding of the reference itself, through the stencil 1 -4 6 -4 1
+    let floor = 16.0 * 8.0 * f64::EPSILON * scale;
+    let mut rough = Vec::new();
+    for output in 0..M {
+        let d4: Vec<f64> = z.windows(5).map(|w| (w[0][output] - 4.0 * w[1][output] + 6.0 * w[2][output] - 4.0 * w[3][output] + w[4][output]).abs()).collect();
+        let mut sorted = d4.clone();
+        sorted.sort_by(f64::total_cmp);
+        let typical = sorted[(sorted.len() - 1) * 95 / 100].max(floor);
+        for (k, value) in d4.iter().enumerate() {
+            if *value > ROUGHNESS_FACTOR * typical {
+                rough.push(RoughSample { index: k + 2, output, fourth_difference: *value, typical });
+            }
+        }
+    }
+    rough.sort_by(|a, b| (b.fourth_difference / b.typical).total_cmp(&(a.fourth_difference / a.typical)));
+    rough
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::CirclePath;
+    use crate::profile::SnapProfile;
+    use nalgebra::{Vector2, Vector3};
+
+    fn circle(h: f64) -> Vec<Vector2<f64>> {
+        let profile = SnapProfile::new(2.0 * std::f64::consts::PI, 20.0, 600.0, 1.0 / 30.0).unwrap();
+        let path = CirclePath::through(Vector3::new(2.2, 0.0, 0.3), Vector3::new(-1.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1.0), 0.025, profile);
+        (0..(0.9 / h) as usize).map(|k| { let p = path.at(k as f64 * h)[0]; Vector2::new(p.x, p.z) }).collect()
+    }
+
+    #[test]
+    fn the_paper_circle_is_smooth_enough_and_a_glitch_is_not() {
+        // the snap jumps of the paper's profile are allowed: its derivatives up to the third are continuous
+        let z = circle(0.0005);
+        assert!(rough_samples(&z).is_empty(), "{:?}", rough_samples(&z).first());
+        // a 1 mm glitch at one sample, and a 1 um one
+        for (size, at) in [(1e-3, 700), (1e-6, 300)] {
+            let mut glitched = z.clone();
+            glitched[at].x += size;
+            let rough = rough_samples(&glitched);
+            assert!(rough.first().is_some_and(|r| r.index == at && r.output == 0), "{size}: {:?}", rough.first());
+        }
+    }
+
+    #[test]
+    fn a_path_at_rest_is_smooth_down_to_rounding() {
+        let z = vec![Vector2::new(2.2, 0.3); 100];
+        assert!(rough_samples(&z).is_empty());
+    }
+}
