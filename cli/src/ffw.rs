@@ -132,6 +132,17 @@ impl RobotVisitor for Solve<'_> {
         if let Some(look_ahead) = request.preview {
             return preview(robot, request, &z, &x0, look_ahead);
         }
+        if let Ok(poles) = zero_dynamics(&robot, &x0, &SVector::zeros())
+            && let Some(pole) = poles.first().filter(|p| p.re > 0.0)
+        {
+            return Err(format!(
+                "{}: the robot is not minimum phase at the start (zero-dynamics pole at {:+.1} 1/s, {:.1} Hz), so no causal \
+                 feedforward exists: use --noncausal (the whole path, offline) or --preview (the controller's solver)",
+                request.reference.display(),
+                pole.re,
+                frequency_hz(pole)
+            ));
+        }
         let mut options = Options { startup: request.startup, ..Options::default() };
         options.newton.tolerance = request.tolerance;
         let t0 = self.reference.t[0];
@@ -306,7 +317,7 @@ fn zero_dynamics_note<const N: usize, const M: usize, R: Model<N, M>>(robot: &R,
         Ok(poles) => match poles.first() {
             Some(p) if p.re > 0.0 => format!(
                 "; the zero dynamics there are unstable (pole at {:+.4} 1/s, {:.1} Hz): the robot is not minimum phase on this path \
-                 and has no causal feedforward (see flexdae zeros)",
+                 and has no causal feedforward (see flexdae zeros); use --noncausal or --preview",
                 p.re,
                 frequency_hz(p)
             ),

@@ -142,11 +142,12 @@ fn spatial3r_circle(dir: &Path, steps: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// A non-minimum-phase robot's failure names the unstable zero dynamics: the
-/// start of the benchmark circle for spatial3r (what `flexdae bench --export`
-/// writes), continued at its last velocity until the feedforward diverges.
+/// A non-minimum-phase robot is told before any solving that no causal
+/// feedforward exists, and which solvers apply: the start of the benchmark
+/// circle for spatial3r (what `flexdae bench --export` writes), continued at
+/// its last velocity.
 #[test]
-fn a_failure_on_a_non_minimum_phase_path_says_so() {
+fn a_non_minimum_phase_robot_is_pointed_to_stable_inversion() {
     let dir = scratch("nmp");
     let rows = spatial3r_circle(&dir, 20);
     let (last, before) = (&rows[rows.len() - 1], &rows[rows.len() - 2]);
@@ -165,7 +166,7 @@ fn a_failure_on_a_non_minimum_phase_path_says_so() {
     let (output, _) = ffw_of("spatial3r.yaml", &dir, "0.0005", &[]);
     assert_eq!(output.status.code(), Some(2));
     let message = String::from_utf8_lossy(&output.stderr);
-    assert!(message.contains("t = ") && message.contains("zero dynamics there are unstable"), "{message}");
+    assert!(message.contains("not minimum phase at the start (zero-dynamics pole at +") && message.contains("--noncausal"), "{message}");
 }
 
 /// `--noncausal` on the non-minimum-phase spatial3r: a 20 mm move that the
