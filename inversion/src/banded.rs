@@ -83,12 +83,19 @@ impl Banded {
         self.multipliers = vec![0.0; self.n * self.lower];
         for k in 0..self.n {
             let last_row = (k + self.lower).min(self.n - 1);
-            let largest_in = |rows: std::ops::RangeInclusive<usize>| rows.fold(k, |p, i| if self.at(i, k).abs() > self.at(p, k).abs() { i } else { p });
-            let mut pivot = largest_in(k..=last_row);
-            let near = largest_in(k..=preferred(k).clamp(k, last_row));
-            if self.at(near, k).abs() >= PIVOT_THRESHOLD * self.at(pivot, k).abs() {
-                pivot = near;
+            // one pass down the column: its largest entry, and the largest in the preferred rows
+            let last_preferred = preferred(k).clamp(k, last_row);
+            let (mut pivot, mut near) = ((k, self.at(k, k).abs()), (k, self.at(k, k).abs()));
+            for i in k + 1..=last_row {
+                let value = self.at(i, k).abs();
+                if value > pivot.1 {
+                    pivot = (i, value);
+                }
+                if i <= last_preferred && value > near.1 {
+                    near = (i, value);
+                }
             }
+            let pivot = if near.1 >= PIVOT_THRESHOLD * pivot.1 { near.0 } else { pivot.0 };
             if self.at(pivot, k).abs() <= tiny {
                 return Err(SingularAt(k));
             }
