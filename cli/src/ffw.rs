@@ -269,7 +269,7 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
     };
     let probe = Preview::new(robot.clone(), h, request.order, *x0, z[0], 0.0, samples).map_err(|e| e.to_string())?;
     let p = probe.preview();
-    let t0 = -(p as f64) * h;
+    let t0 = 0.0 - p as f64 * h; // not -0.0 without preview
     let mut solver = Preview::new(robot.clone(), h, request.order, *x0, z[0], t0, samples).map_err(|e| e.to_string())?;
     let reference = |k: isize| z[k.clamp(0, z.len() as isize - 1) as usize];
     let (mut t, mut u, mut states) = (vec![t0], vec![robot.motor_torque(x0, &SVector::zeros())], vec![*x0]);

@@ -217,7 +217,7 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     let held_start = depth - 1 + n_pre;
     let window: Vec<SVector<f64, M>> = (0..held_start).map(|_| z[0]).chain(z.iter().copied()).chain((0..n_post).map(|_| z[z.len() - 1])).collect();
     let unstable_rates = start.unstable_rates.clone();
-    let t0 = -(n_pre as f64) * h;
+    let t0 = 0.0 - n_pre as f64 * h; // not -0.0 without pre-actuation
     let mut horizon = Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0 };
     let (q, iterations) = solve_positions(&mut horizon, &first, options.max_iterations)?;
     let mut solution = complete(&horizon, &q, &first, t0, n_pre as f64 * h, n_post as f64 * h, unstable_rates);

@@ -201,7 +201,7 @@ where
                         max_path_error_mm: Some(outcome.max_path_error_motion * 1e3),
                         max_orientation_error_mrad: Some(outcome.max_orientation_error * 1e3),
                         peak_torque_nm: Some(peak),
-                        pre_actuation_ms: -ffw.start * 1e3,
+                        pre_actuation_ms: 0.0 - ffw.start * 1e3,
                         failure: None,
                         outcome: Some(outcome),
                     }
@@ -232,7 +232,7 @@ fn noncausal<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &Inve
 fn preview<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &InversionExperiment, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, String> {
     let probe = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], 0.0, None).map_err(|err| err.to_string())?;
     let p = probe.preview();
-    let start = -(p as f64) * e.h;
+    let start = 0.0 - p as f64 * e.h;
     let mut solver = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], start, None).map_err(|err| err.to_string())?;
     let (mut u, mut states) = (vec![robot.motor_torque(x0, &SVector::zeros())], vec![*x0]);
     for k in 1..z.len() + p {
