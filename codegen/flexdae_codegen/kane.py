@@ -4,7 +4,7 @@ Every parameter value stays symbolic: the functions built here take the runtime
 parameter vector ``p`` (in :meth:`RobotSpec.parameters` order) as their first
 input.
 
-Kinematics (DESIGN.md section 2): body ``i`` has the frame
+Kinematics (the README's robot spec conventions): body ``i`` has the frame
 ``T_i = T_{i-1} Trans(l_{i-1}) D_1(q_1) D_2(q_2) ...`` with its DOFs applied in
 spec order, each a rotation about or translation along the current frame's axis.
 

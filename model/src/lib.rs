@@ -1,6 +1,7 @@
 //! The contract between generated robot crates and everything that uses them.
 //!
-//! A robot model is the paper's general serial-link elastic robot (DESIGN.md §2):
+//! A robot model is the paper's general serial-link elastic robot (its
+//! conventions: the README's robot spec section):
 //!
 //! ```text
 //! M_a(q_a) v_a' = c(q_a, v_a) + g(q_a) + tau_a(q_a, q_m, v_a, v_m)     (N arm DOFs)

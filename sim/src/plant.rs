@@ -106,11 +106,6 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Plant<R, N, M> {
         &self.state
     }
 
-    /// Current time.
-    pub fn time(&self) -> f64 {
-        self.t
-    }
-
     /// The plant's model.
     pub fn robot(&self) -> &R {
         &self.robot
