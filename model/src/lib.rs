@@ -114,7 +114,18 @@ pub struct State<const N: usize, const M: usize> {
     pub v_m: SVector<f64, M>,
 }
 
+/// Whether every entry is finite: a NaN or infinity makes the sum non-finite,
+/// and only then (or on overflow) are the entries looked at one by one.
+pub fn all_finite<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> bool {
+    v.sum().is_finite() || v.iter().all(|x| x.is_finite())
+}
+
 impl<const N: usize, const M: usize> State<N, M> {
+    /// Whether every position and speed is finite.
+    pub fn is_finite(&self) -> bool {
+        all_finite(&self.q_a) && all_finite(&self.q_m) && all_finite(&self.v_a) && all_finite(&self.v_m)
+    }
+
     /// All zero: the robot at rest in its zero configuration.
     pub fn zeros() -> Self {
         Self {

@@ -2,7 +2,7 @@
 
 use crate::bdf::{self, MAX_ORDER};
 use crate::positions::{self, Affine, NewtonCache, NewtonSettings, RowRoles, SolveFailure};
-use flexdae_model::{Model, State};
+use flexdae_model::{Model, State, all_finite};
 use nalgebra::SVector;
 use std::fmt;
 
@@ -216,12 +216,6 @@ impl fmt::Display for SetupError {
 
 impl std::error::Error for SetupError {}
 
-fn finite<const N: usize, const M: usize>(x: &State<N, M>) -> bool {
-    // a NaN or infinity makes the sum non-finite; only then look entry by entry
-    (x.q_a.sum() + x.q_m.sum() + x.v_a.sum() + x.v_m.sum()).is_finite()
-        || x.q_a.iter().chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()).all(|v| v.is_finite())
-}
-
 impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
     /// A solver at time `t0` in state `x0`, which must be consistent (see
     /// [`crate::initial_state_at_rest`]). With [`Startup::AtRest`] the robot is
@@ -233,7 +227,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         if !(1..=MAX_ORDER).contains(&order) {
             return Err(SetupError::Order(order));
         }
-        if !finite(&x0) || !t0.is_finite() {
+        if !x0.is_finite() || !t0.is_finite() {
             return Err(SetupError::InitialState);
         }
         let roles = RowRoles::of::<R>().ok_or(SetupError::Structure)?;
@@ -305,7 +299,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         let x = solved.state;
         let a_m = (x.v_m * a0 + hv_m) / h;
         let u = self.robot.motor_torque(&x, &a_m);
-        if !u.iter().all(|v| v.is_finite()) || !finite(&x) {
+        if !all_finite(&u) || !x.is_finite() {
             return Err(StepError::NotFinite { t, what: "solution" });
         }
         if let Some(alternative) = alternative

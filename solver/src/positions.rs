@@ -19,7 +19,7 @@
 //! residual evaluations per sample even at the floor.
 
 use crate::linalg::Lu;
-use flexdae_model::{Model, NewtonSystem, State, Trig};
+use flexdae_model::{Model, NewtonSystem, State, Trig, all_finite};
 use nalgebra::{SMatrix, SVector};
 
 /// `v = c_v q + b_v` and `a = c_a q + b_a` for the arm and `v_m = c_v q_m + b_vm`
@@ -206,11 +206,6 @@ pub(crate) struct Solved<const N: usize, const M: usize> {
 /// contracts is taken to be at the rounding floor of a badly conditioned robot.
 const ILL_CONDITIONED_FLOOR: f64 = 1e-12;
 
-/// Whether every entry is finite (a NaN or infinity makes the sum non-finite).
-fn finite<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> bool {
-    v.sum().is_finite() || v.iter().all(|x| x.is_finite())
-}
-
 /// Solve the elastic rows and output constraints for `q_a`, starting from
 /// `q_a`, then each actuated row for its `q_m`, starting from `q_m`.
 #[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
@@ -249,7 +244,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         if cache.inverse.is_none() {
             let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z, &trig);
             refreshes += 1;
-            if !finite(&system.r) || !finite(&system.newton_matrix) {
+            if !all_finite(&system.r) || !all_finite(&system.newton_matrix) {
                 return Err(SolveFailure::NotFinite { iterations });
             }
             if !cache.refresh(roles, &system, affine.c_v) {
@@ -258,7 +253,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             (r, output_error, fresh, previous) = (system.r, system.output_error, true, None);
         } else {
             (r, output_error) = robot.newton_residual(&x, &a_a, z, &trig);
-            if !finite(&r) || !finite(&output_error) {
+            if !all_finite(&r) || !all_finite(&output_error) {
                 return Err(SolveFailure::NotFinite { iterations });
             }
         }
@@ -327,7 +322,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     }
     for motor_iteration in 0..settings.max_iterations {
         let delta = r_k.component_div(&cache.motor_slopes);
-        if !finite(&delta) {
+        if !all_finite(&delta) {
             return Err(SolveFailure::NotFinite { iterations });
         }
         q_m -= delta;
