@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all check-generated test lint demo demo-industrial bench bench-peer
+.PHONY: help venv generate generate-all check-generated test lint demo demo-industrial bench bench-peer bench-horizon-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
@@ -15,6 +15,7 @@ help:
 	@echo "make test                                      the whole test suite (what CI runs)"
 	@echo "make bench                                     criterion benchmarks of every generated robot"
 	@echo "make bench-peer [SPEC=..] [TOL=..]             flexdae's step beside CasADi's fast_newton in C"
+	@echo "make bench-horizon-peer SPEC=.. REFERENCE=..   flexdae's noncausal solve beside CasADi's newton on the same window"
 
 # The Python environment of the code generator, from pinned requirements.
 $(VENV)/.installed: codegen/requirements.txt
@@ -71,3 +72,13 @@ bench-peer: venv
 	./target/release/flexdae bench --spec $(SPEC) --h 0.0005 --order 1 --steps 1000 --tolerance $(TOL) --repeats 1 --export out/peer > /dev/null
 	cd out/peer && ../../.venv/bin/python ../../benches/peer/casadi_peer.py --spec $(abspath $(SPEC)) --dir . --h 0.0005 \
 		--flexdae $(abspath target/release/flexdae) --tolerance $(TOL)
+
+# flexdae's noncausal (whole-window) solve beside the same system in CasADi,
+# solved by its newton rootfinder (sparse Jacobian and LU), with boundary
+# conditions it derives itself; alternating rounds, times and position
+# difference as JSON. REFERENCE: a t,z1..zM CSV at h = 0.5 ms.
+bench-horizon-peer: venv
+	@if [ -z "$(REFERENCE)" ]; then echo "usage: make bench-horizon-peer SPEC=robot-specs/<robot>.yaml REFERENCE=Z.csv" >&2; exit 2; fi
+	cargo build --quiet --release -p flexdae
+	$(VENV)/bin/python benches/peer/casadi_horizon_peer.py --spec $(SPEC) --reference $(REFERENCE) --h 0.0005 \
+		--flexdae target/release/flexdae --out out/horizon-peer
