@@ -59,17 +59,16 @@ class Model:
         r = self.residual(q, v, a)
         self.slopes = ca.Function("slopes", [q, v, a], [ca.jacobian(r, a), ca.jacobian(r, v), ca.jacobian(r, q)])
         self.output_jacobian = ca.Function("dz", [q], [ca.jacobian(self.output(q), q)])
+        # static equilibrium with the tool at z: the elastic rows (forces: stop on
+        # the step, at the positions' rounding) and the outputs
+        target, still = ca.SX.sym("z", self.m), ca.SX.zeros(self.n)
+        g = ca.vertcat(self.residual(q, still, still)[self.elastic], self.output(q) - target)
+        options = {"abstol": 1e-9, "abstolStep": 1e-14, "max_iter": 100}
+        self.rest_solver = ca.rootfinder("rest", "newton", ca.Function("g", [q, target], [g]), options)
 
     def rest(self, z: np.ndarray, guess: np.ndarray) -> np.ndarray:
-        """Static equilibrium with the tool at `z`: the elastic rows and the outputs."""
-        if not hasattr(self, "_rest"):
-            q, target = ca.SX.sym("q", self.n), ca.SX.sym("z", self.m)
-            zero = ca.SX.zeros(self.n)
-            g = ca.vertcat(self.residual(q, zero, zero)[self.elastic], self.output(q) - target)
-            # the elastic rows are forces: stop on the step, at the positions' rounding
-            options = {"abstol": 1e-9, "abstolStep": 1e-14, "max_iter": 100}
-            self._rest = ca.rootfinder("rest", "newton", ca.Function("g", [q, target], [g]), options)
-        return np.array(self._rest(guess, z)).ravel()
+        """The rest positions with the tool at `z`, near `guess`."""
+        return np.array(self.rest_solver(guess, z)).ravel()
 
 
 def boundary_rows(model: Model, q_rest: np.ndarray, h: float, alpha: list[float], beta: list[float], unstable: bool) -> tuple[np.ndarray, int]:
