@@ -191,6 +191,10 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
     assert!(message.contains("from t = -0.0200 s (preview 40 samples") && message.contains("step time median"), "{message}");
     let rows = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().count() - 1;
     assert_eq!(rows, 401 + 2 * 40, "{message}");
+    // a window too large to build is refused before anything is allocated
+    let huge = run(&["--noncausal", "--pre-actuation", "1000"]);
+    assert_eq!(huge.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&huge.stderr).contains("needs a Newton matrix of"), "{}", String::from_utf8_lossy(&huge.stderr));
     let output = run(&["--noncausal", "--post-actuation", "0.05"]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let message = String::from_utf8_lossy(&output.stdout);

@@ -58,3 +58,33 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
     assert!(errors[errors.len() - 1] < 0.05, "{errors:?}");
     assert!(tracking.windows(2).all(|w| w[1] < w[0]) && tracking[tracking.len() - 1] < 1e-4, "{tracking:?}");
 }
+
+/// A failed preview step (a reference that is not finite, or out of reach)
+/// returns its error with the time and leaves the solver as it was.
+#[test]
+fn a_failed_preview_step_changes_nothing() {
+    let robot = Spatial3r::nominal();
+    let guess = guess();
+    let z0 = robot.output(&guess);
+    let x0 = flexdae_solver::initial_state_at_rest(&robot, &z0, &guess).unwrap();
+    let mut solver = Preview::new(robot.clone(), H, 4, x0, z0, 0.0, None).unwrap();
+    for _ in 0..10 {
+        solver.step(&z0).unwrap();
+    }
+    let twin = solver.clone();
+    let nan = solver.step(&SVector::from([f64::NAN, 0.0, 0.0])).unwrap_err();
+    assert!(matches!(nan, flexdae_solver::StepError::NotFinite { .. }) && (nan.time() - 11.0 * H).abs() < 1e-12, "{nan}");
+    // the reference jumps 10 m away: it enters the preview at once, the next sample cannot follow
+    let mut far = solver.clone();
+    let mut failure = None;
+    for _ in 0..=far.preview() {
+        if let Err(e) = far.step(&(z0 + Vector3::new(10.0, 0.0, 0.0))) {
+            failure = Some(e);
+            break;
+        }
+    }
+    assert!(failure.is_some(), "an unreachable reference must fail");
+    assert_eq!(solver.time(), twin.time());
+    let (a, b) = (solver.step(&z0).unwrap(), twin.clone().step(&z0).unwrap());
+    assert_eq!(a, b, "the failed step must not have changed the solver");
+}
