@@ -206,6 +206,18 @@ pub(crate) struct Solved<const N: usize, const M: usize> {
 /// contracts is taken to be at the rounding floor of a badly conditioned robot.
 const ILL_CONDITIONED_FLOOR: f64 = 1e-12;
 
+/// Where the iteration on the arm positions stopped.
+struct ArmPositions<const N: usize> {
+    q_a: SVector<f64, N>,
+    /// The residual of the last evaluation, before the last step.
+    r: SVector<f64, N>,
+    last_step: SVector<f64, N>,
+    /// `cos`, `sin` of `q_a + last_step` (the last evaluation's).
+    trig: Trig<N>,
+    iterations: usize,
+    refreshes: usize,
+}
+
 /// Solve the elastic rows and output constraints for `q_a`, starting from
 /// `q_a`, then each actuated row for its `q_m`, starting from `q_m`.
 #[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
@@ -214,11 +226,29 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     roles: &RowRoles<N, M>,
     affine: &Affine<N, M>,
     z: &SVector<f64, M>,
-    mut q_a: SVector<f64, N>,
-    mut q_m: SVector<f64, M>,
+    q_a: SVector<f64, N>,
+    q_m: SVector<f64, M>,
     settings: &NewtonSettings,
     cache: &mut NewtonCache<N, M>,
 ) -> Result<Solved<N, M>, SolveFailure> {
+    let arm = arm_positions(robot, roles, affine, z, q_a, &q_m, settings, cache)?;
+    let q_m = motor_positions(robot, roles, affine, z, &arm, q_m, settings, cache)?;
+    let (state, a_a) = affine.state(&arm.q_a, &q_m);
+    Ok(Solved { state, a_a, iterations: arm.iterations, refreshes: arm.refreshes })
+}
+
+/// The simplified Newton iteration on the elastic rows and outputs.
+#[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
+fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    roles: &RowRoles<N, M>,
+    affine: &Affine<N, M>,
+    z: &SVector<f64, M>,
+    mut q_a: SVector<f64, N>,
+    q_m: &SVector<f64, M>,
+    settings: &NewtonSettings,
+    cache: &mut NewtonCache<N, M>,
+) -> Result<ArmPositions<N>, SolveFailure> {
     if cache.c_v != affine.c_v {
         cache.inverse = None;
     }
@@ -239,7 +269,7 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         if settings.refresh_contraction <= 0.0 {
             cache.inverse = None;
         }
-        let (x, a_a) = affine.state(&q_a, &q_m);
+        let (x, a_a) = affine.state(&q_a, q_m);
         let output_error;
         if cache.inverse.is_none() {
             let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z, &trig);
@@ -312,14 +342,28 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         fresh = false;
     }
 
-    // The actuated rows at the final q_a: to first order from the last
-    // evaluation (|dq| is at the tolerance); then each row's own motor.
-    let r_final = r - cache.newton_matrix * last_step;
+    Ok(ArmPositions { q_a, r, last_step, trig, iterations, refreshes })
+}
+
+/// The actuated rows at the final arm positions, each for its motor: to
+/// first order from the last evaluation (the last step is at the
+/// tolerance), then, for a nonlinear gearbox, each row's own iteration.
+#[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
+fn motor_positions<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    roles: &RowRoles<N, M>,
+    affine: &Affine<N, M>,
+    z: &SVector<f64, M>,
+    arm: &ArmPositions<N>,
+    mut q_m: SVector<f64, M>,
+    settings: &NewtonSettings,
+    cache: &NewtonCache<N, M>,
+) -> Result<SVector<f64, M>, SolveFailure> {
+    let (q_a, iterations) = (arm.q_a, arm.iterations);
+    let r_final = arm.r - cache.newton_matrix * arm.last_step;
     let mut r_k = SVector::<f64, M>::from_fn(|j, _| r_final[roles.motor_dof[j]]);
-    if !R::INFO.linear_gearboxes {
-        // the motor rows' own iteration evaluates at the final q_a
-        trig = trig.shifted(&last_step, &q_a);
-    }
+    // the motor rows' own iteration evaluates at the final q_a
+    let trig = if R::INFO.linear_gearboxes { arm.trig } else { arm.trig.shifted(&arm.last_step, &q_a) };
     for motor_iteration in 0..settings.max_iterations {
         let delta = r_k.component_div(&cache.motor_slopes);
         if !all_finite(&delta) {
@@ -339,6 +383,5 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         let (r, _) = robot.newton_residual(&x, &a_a, z, &trig);
         r_k = SVector::from_fn(|j, _| r[roles.motor_dof[j]]);
     }
-    let (state, a_a) = affine.state(&q_a, &q_m);
-    Ok(Solved { state, a_a, iterations, refreshes })
+    Ok(q_m)
 }
