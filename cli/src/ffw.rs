@@ -6,7 +6,7 @@ use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
 use flexdae_sim::smoothness::rough_samples;
-use flexdae_solver::{Options, Solution, Startup, initial_state_at_rest, solve_trajectory};
+use flexdae_solver::{Options, Solution, Startup, TrajectoryError, initial_state_at_rest, solve_trajectory};
 use nalgebra::SVector;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -146,7 +146,7 @@ impl RobotVisitor for Solve<'_> {
         let mut options = Options { startup: request.startup, ..Options::default() };
         options.newton.tolerance = request.tolerance;
         let t0 = self.reference.t[0];
-        let result = solve_trajectory(robot.clone(), request.h, request.order, x0, t0, &z, options).map_err(|e| e.to_string())?;
+        let result = solve_trajectory(robot.clone(), request.h, request.order, x0, t0, &z, options);
         let write = |solution: &Solution<N, M>| {
             std::fs::write(request.out, solution_csv(&solution.t, &solution.u, &solution.states)).map_err(|e| format!("{}: {e}", request.out.display()))
         };
@@ -161,15 +161,15 @@ impl RobotVisitor for Solve<'_> {
                     request.out.display()
                 ))
             }
-            Err(failure) => {
-                write(&failure.partial)?;
+            Err(TrajectoryError::Setup(e)) => Err(e.to_string()),
+            Err(TrajectoryError::Step { partial, error }) => {
+                write(&partial)?;
                 Err(format!(
-                    "{}: {} (the {} samples before it are in {}){}",
+                    "{}: {error} (the {} samples before it are in {}){}",
                     request.reference.display(),
-                    failure.error,
-                    failure.partial.t.len(),
+                    partial.t.len(),
                     request.out.display(),
-                    zero_dynamics_note(&robot, &failure.partial.states, request.h)
+                    zero_dynamics_note(&robot, &partial.states, request.h)
                 ))
             }
         }

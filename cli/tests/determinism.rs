@@ -61,7 +61,7 @@ fn the_causal_cli_is_the_library_bit_for_bit() {
     let z: Vec<SVector<f64, 2>> = (0..=400).map(|k| z0 + SVector::from([-0.01, 0.005]) * (1.0 - (-(k as f64) / 80.0).exp()).powi(5)).collect();
     write_reference(&dir.join("z.csv"), h, &z);
     let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
-    let library = solve_trajectory(robot, h, 4, x0, 0.0, &z, Options::default()).unwrap().unwrap();
+    let library = solve_trajectory(robot, h, 4, x0, 0.0, &z, Options::default()).unwrap();
     let (first, u) = cli("planar5dof.yaml", &dir, h, 2, &["--order", "4", "--initial-configuration", "0,0.3,0"]);
     assert!(same_bits(&u, &library.u), "the CLI's torques differ from the library's");
     let (second, _) = cli("planar5dof.yaml", &dir, h, 2, &["--order", "4", "--initial-configuration", "0,0.3,0"]);

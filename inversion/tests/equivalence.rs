@@ -26,7 +26,7 @@ fn a_minimum_phase_robot_gets_the_causal_solution_back() {
         assert_eq!(noncausal.pre_actuation, 0.0);
         assert!(noncausal.unstable_rates.is_empty());
         let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
-        let causal = solve_trajectory(robot.clone(), h, order, x0, 0.0, &z, Options::default()).unwrap().unwrap();
+        let causal = solve_trajectory(robot.clone(), h, order, x0, 0.0, &z, Options::default()).unwrap();
         assert_eq!(noncausal.t.len(), causal.t.len());
         let peak = causal.u.iter().map(|u| u.amax()).fold(0.0, f64::max);
         let (mut du, mut dq) = (0.0_f64, 0.0_f64);

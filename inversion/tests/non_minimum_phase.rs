@@ -32,8 +32,8 @@ fn the_noncausal_feedforward_inverts_what_the_causal_one_cannot() {
     let guess = guess();
     let (z, path) = reference(&robot, &guess);
     let x0: State<8, 3> = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
-    let causal = solve_trajectory(robot.clone(), H, 4, x0, 0.0, &z, Options::default()).unwrap();
-    let failed_at = causal.as_ref().map(|_| f64::INFINITY).unwrap_or_else(|e| e.error.time());
+    let causal = solve_trajectory(robot.clone(), H, 4, x0, 0.0, &z, Options::default());
+    let failed_at = causal.as_ref().map_or_else(|e| e.step_error().map_or(f64::NAN, |s| s.time()), |_| f64::INFINITY);
     assert!(failed_at < 0.3, "the causal feedforward was expected to diverge (failed at {failed_at})");
 
     let solution = solve_noncausal(&robot, H, 4, &z, &guess, &NoncausalOptions::default()).unwrap();
@@ -68,8 +68,8 @@ fn the_industrial_robot_follows_a_move_it_cannot_follow_causally() {
     let at = |t: f64| start + direction * step.at(t)[0];
     let z: Vec<SVector<f64, 6>> = (0..=500).map(|k| at(k as f64 * H)).collect();
     let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
-    let causal = solve_trajectory(robot.clone(), H, 4, x0, 0.0, &z, Options::default()).unwrap();
-    assert!(causal.is_err(), "the causal BDF 4 feedforward was expected to diverge");
+    let causal = solve_trajectory(robot.clone(), H, 4, x0, 0.0, &z, Options::default());
+    assert!(causal.is_err_and(|e| e.step_error().is_some()), "the causal BDF 4 feedforward was expected to diverge");
     let options = NoncausalOptions { post_actuation: Some(0.05), ..NoncausalOptions::default() };
     let solution = solve_noncausal(&robot, H, 4, &z, &guess, &options).unwrap();
     println!(

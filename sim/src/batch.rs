@@ -26,9 +26,7 @@ pub fn solve_batch<R: Model<N, M>, const N: usize, const M: usize>(
         .map(|job| {
             let robot = R::from_parameters(&job.parameters).map_err(|e| e.to_string())?;
             let z = reference(job.h);
-            solve_trajectory(robot, job.h, order, *x0, 0.0, &z, Options::default())
-                .map_err(|e| e.to_string())?
-                .map_err(|e| e.error.to_string())
+            solve_trajectory(robot, job.h, order, *x0, 0.0, &z, Options::default()).map_err(|e| e.to_string())
         })
         .collect()
 }

@@ -245,8 +245,7 @@ fn preview<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &Invers
 
 fn causal<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &InversionExperiment, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, String> {
     let solution = solve_trajectory(robot.clone(), e.h, e.order, *x0, 0.0, z, Options::default())
-        .map_err(|err| err.to_string())?
-        .map_err(|err| err.error.to_string())?;
+        .map_err(|err| err.to_string())?;
     Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: 0.0 })
 }
 
@@ -275,8 +274,7 @@ where
     let zj: Vec<SVector<f64, MJ>> = z.iter().map(recast).collect();
     let x0 = initial_state_at_rest(fj, &zj[0], &fj_guess).map_err(|err| err.to_string())?;
     let solution = solve_trajectory(fj.clone(), e.h, e.order, x0, 0.0, &zj, Options::default())
-        .map_err(|err| err.to_string())?
-        .map_err(|err| err.error.to_string())?;
+        .map_err(|err| err.to_string())?;
     let held = Hold::Corrected.staircase(fj, e.h, &solution.u, &solution.states);
     let references = References {
         held: held.iter().map(recast).collect(),

@@ -71,9 +71,7 @@ pub fn dae_references_with<F: Model<N, M>, const N: usize, const M: usize>(
 ) -> Result<(References<M>, Vec<State<N, M>>), String> {
     let x0 = initial_state_at_rest(&robot, &z[0], guess).map_err(|e| format!("initial state: {e}"))?;
     let check = robot.clone();
-    let solution = solve_trajectory(robot, h, order, x0, 0.0, z, options)
-        .map_err(|e| e.to_string())?
-        .map_err(|e| e.error.to_string())?;
+    let solution = solve_trajectory(robot, h, order, x0, 0.0, z, options).map_err(|e| e.to_string())?;
     let max_constraint_residual = solution
         .states
         .iter()

@@ -27,7 +27,7 @@ fn roughness(h: f64, order: usize) -> (f64, f64) {
     let path = CirclePath::through(start, Vector3::new(-1.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1.0), 0.025, turn);
     let z: Vec<SVector<f64, 2>> = sample_outputs(&path, &map, h, (0.8 / h) as usize + 8);
     let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
-    let solution = solve_trajectory(robot, h, order, x0, 0.0, &z, Options::default()).unwrap().unwrap();
+    let solution = solve_trajectory(robot, h, order, x0, 0.0, &z, Options::default()).unwrap();
     let peak = solution.u.iter().map(|u| u.amax()).fold(0.0, f64::max);
     let second = solution.u.windows(3).map(|w| (w[0] - w[1] * 2.0 + w[2]).amax()).fold(0.0, f64::max);
     (peak, second / peak)

@@ -18,14 +18,40 @@ pub struct Solution<const N: usize, const M: usize> {
     pub iterations: Vec<usize>,
 }
 
-/// A trajectory that stopped at a failing step: what was solved before it, and why.
+/// Why a trajectory has no solution.
 #[derive(Debug, Clone)]
-pub struct TrajectoryError<const N: usize, const M: usize> {
-    /// The samples solved before the failure.
-    pub partial: Solution<N, M>,
-    /// The failure.
-    pub error: StepError,
+pub enum TrajectoryError<const N: usize, const M: usize> {
+    /// The solver could not be set up: nothing was solved.
+    Setup(SetupError),
+    /// A step failed: what was solved before it, and why.
+    Step {
+        /// The samples solved before the failure.
+        partial: Box<Solution<N, M>>,
+        /// The failure.
+        error: StepError,
+    },
 }
+
+impl<const N: usize, const M: usize> TrajectoryError<N, M> {
+    /// The failing step's error, if a step failed.
+    pub fn step_error(&self) -> Option<&StepError> {
+        match self {
+            Self::Setup(_) => None,
+            Self::Step { error, .. } => Some(error),
+        }
+    }
+}
+
+impl<const N: usize, const M: usize> std::fmt::Display for TrajectoryError<N, M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Setup(e) => write!(f, "{e}"),
+            Self::Step { error, .. } => write!(f, "{error}"),
+        }
+    }
+}
+
+impl<const N: usize, const M: usize> std::error::Error for TrajectoryError<N, M> {}
 
 /// Solve the feedforward for `references[k] = Z_d(t_0 + k h)`, `k >= 1`
 /// (`references[0]` is the initial tool position, which `x0` must match), the
@@ -38,9 +64,9 @@ pub fn solve_trajectory<R: Model<N, M>, const N: usize, const M: usize>(
     t0: f64,
     references: &[SVector<f64, M>],
     options: Options,
-) -> Result<Result<Solution<N, M>, TrajectoryError<N, M>>, SetupError> {
+) -> Result<Solution<N, M>, TrajectoryError<N, M>> {
     let u0 = robot.motor_torque(&x0, &SVector::zeros());
-    let mut ffw = Feedforward::new(robot, h, order, x0, t0, options)?;
+    let mut ffw = Feedforward::new(robot, h, order, x0, t0, options).map_err(TrajectoryError::Setup)?;
     let mut solution = Solution {
         t: Vec::with_capacity(references.len()),
         u: Vec::with_capacity(references.len()),
@@ -59,8 +85,8 @@ pub fn solve_trajectory<R: Model<N, M>, const N: usize, const M: usize>(
                 solution.states.push(s.state);
                 solution.iterations.push(s.iterations);
             }
-            Err(error) => return Ok(Err(TrajectoryError { partial: solution, error })),
+            Err(error) => return Err(TrajectoryError::Step { partial: Box::new(solution), error }),
         }
     }
-    Ok(Ok(solution))
+    Ok(solution)
 }
