@@ -93,7 +93,6 @@ def robot_ir(spec: RobotSpec, functions: list[ModelFunction], spec_display: str)
             "spec_file": spec_display,
             "spec_sha256": spec.source_sha256,
             "structure": spec.structure(),
-            "fingerprint": spec.fingerprint(),
             "bodies": [b.name for b in spec.bodies],
             "dofs": [d.name for d in spec.dofs],
             "motors": [d.name for d in spec.motors],

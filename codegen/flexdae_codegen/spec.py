@@ -132,9 +132,6 @@ class RobotSpec:
         lines.append("outputs " + " ".join(self.outputs))
         return "\n".join(lines) + "\n"
 
-    def fingerprint(self) -> str:
-        """Short hash of :meth:`structure`."""
-        return hashlib.sha256(self.structure().encode()).hexdigest()[:16]
 
 
 class _Checker:

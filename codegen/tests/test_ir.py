@@ -61,11 +61,11 @@ def test_ir_interpreter_matches_casadi(path):
             np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * max(1, np.abs(want).max()))
 
 
-def test_document_lists_names_and_fingerprint():
+def test_document_lists_names_and_structure():
     robot = spec.load(REPO / "robot-specs" / "planar5dof.yaml")
     doc = ir.robot_ir(robot, functions.build(kane.derive(robot)), "planar5dof.yaml")
     assert doc["format"] == ir.FORMAT
     assert doc["robot"]["dofs"] == ["rb1.ry", "rb2.ry", "rb3.ry"]
     assert doc["robot"]["motors"] == ["rb1.ry", "rb2.ry"]
-    assert doc["robot"]["fingerprint"] == robot.fingerprint()
+    assert doc["robot"]["structure"] == robot.structure()
     assert len(doc["robot"]["parameter_names"]) == len(doc["robot"]["parameter_values"])

@@ -23,8 +23,6 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 pub struct RobotInfo {
     /// The spec's `name`, also the generated crate's suffix.
     pub name: &'static str,
-    /// Short hash of [`RobotInfo::structure`].
-    pub fingerprint: &'static str,
     /// Canonical text of the structure the code was generated for.
     pub structure: &'static str,
     /// The spec the crate was generated from (repository-relative where possible).

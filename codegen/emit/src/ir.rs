@@ -25,7 +25,6 @@ pub struct Robot {
     pub spec_file: String,
     pub spec_sha256: String,
     pub structure: String,
-    pub fingerprint: String,
     pub bodies: Vec<String>,
     pub dofs: Vec<String>,
     pub motors: Vec<String>,

@@ -130,7 +130,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
         Literal::usize_unsuffixed(r.parameter_names.len()),
     );
     let bodies_n = Literal::usize_unsuffixed(r.bodies.len());
-    let (name, fingerprint, structure, spec_file) = (&r.name, &r.fingerprint, &r.structure, &r.spec_file);
+    let (name, structure, spec_file) = (&r.name, &r.structure, &r.spec_file);
     let (bodies, dofs, motors, outputs, parameter_names) = (
         str_list(&r.bodies),
         str_list(&r.dofs),
@@ -177,7 +177,6 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
         /// Names, structure and nominal parameters.
         pub static INFO: RobotInfo = RobotInfo {
             name: #name,
-            fingerprint: #fingerprint,
             structure: #structure,
             spec_file: #spec_file,
             bodies: #bodies,

@@ -24,7 +24,6 @@ pub const BODIES: usize = 6;
 /// Names, structure and nominal parameters.
 pub static INFO: RobotInfo = RobotInfo {
     name: "industrial6",
-    fingerprint: "f0e4ec003f1afa48",
     structure: "flexdae-structure v1\nbody base\ndof base rz actuated linear\ndof base rx elastic linear\ndof base ry elastic linear\nbody lower_arm\ndof lower_arm ry actuated linear\ndof lower_arm rx elastic linear\ndof lower_arm rz elastic linear\nbody upper_arm\ndof upper_arm ry actuated linear\ndof upper_arm rz elastic linear\ndof upper_arm rx elastic linear\nbody wrist\ndof wrist rx actuated linear\nbody wrist_pitch\ndof wrist_pitch ry actuated linear\nbody flange\ndof flange rx actuated linear\ntool flange\noutputs x y z rx ry rz\n",
     spec_file: "robot-specs/industrial6.yaml",
     bodies: &["base", "lower_arm", "upper_arm", "wrist", "wrist_pitch", "flange"],

@@ -24,7 +24,6 @@ pub const BODIES: usize = 6;
 /// Names, structure and nominal parameters.
 pub static INFO: RobotInfo = RobotInfo {
     name: "industrial6_fj",
-    fingerprint: "49eed64fb0c6a4c1",
     structure: "flexdae-structure v1\nbody base\ndof base rz actuated linear\nbody lower_arm\ndof lower_arm ry actuated linear\nbody upper_arm\ndof upper_arm ry actuated linear\nbody wrist\ndof wrist rx actuated linear\nbody wrist_pitch\ndof wrist_pitch ry actuated linear\nbody flange\ndof flange rx actuated linear\ntool flange\noutputs x y z rx ry rz\n",
     spec_file: "robot-specs/industrial6_fj.yaml",
     bodies: &["base", "lower_arm", "upper_arm", "wrist", "wrist_pitch", "flange"],

@@ -24,7 +24,6 @@ pub const BODIES: usize = 3;
 /// Names, structure and nominal parameters.
 pub static INFO: RobotInfo = RobotInfo {
     name: "planar5dof",
-    fingerprint: "6f17ae8db732a1e6",
     structure: "flexdae-structure v1\nbody rb1\ndof rb1 ry actuated linear\nbody rb2\ndof rb2 ry actuated linear\nbody rb3\ndof rb3 ry elastic linear\ntool rb3\noutputs x z\n",
     spec_file: "robot-specs/planar5dof.yaml",
     bodies: &["rb1", "rb2", "rb3"],

@@ -24,7 +24,6 @@ pub const BODIES: usize = 3;
 /// Names, structure and nominal parameters.
 pub static INFO: RobotInfo = RobotInfo {
     name: "planar5dof_fj",
-    fingerprint: "32b250da47284e2c",
     structure: "flexdae-structure v1\nbody rb1\ndof rb1 ry actuated linear\nbody rb2\ndof rb2 ry actuated linear\nbody rb3\ntool rb3\noutputs x z\n",
     spec_file: "robot-specs/planar5dof_fj.yaml",
     bodies: &["rb1", "rb2", "rb3"],

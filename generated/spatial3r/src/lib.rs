@@ -24,7 +24,6 @@ pub const BODIES: usize = 4;
 /// Names, structure and nominal parameters.
 pub static INFO: RobotInfo = RobotInfo {
     name: "spatial3r",
-    fingerprint: "cf06f6481652c4a1",
     structure: "flexdae-structure v1\nbody column\ndof column rz actuated linear\ndof column rx elastic linear\ndof column ry elastic linear\nbody upper_arm\ndof upper_arm ry actuated linear\ndof upper_arm rz elastic linear\ndof upper_arm rx elastic linear\nbody forearm\ndof forearm ry actuated cubic\ndof forearm tz elastic linear\nbody flange\ntool flange\noutputs x y z\n",
     spec_file: "robot-specs/spatial3r.yaml",
     bodies: &["column", "upper_arm", "forearm", "flange"],
