@@ -128,6 +128,9 @@ impl fmt::Display for NoncausalError {
 
 impl std::error::Error for NoncausalError {}
 
+/// Iterations of a nonlinear gearbox's motor row per sample.
+const MOTOR_ITERATIONS: usize = 8;
+
 /// A step at least this fraction of the one before has stopped contracting
 /// (the kept Jacobian contracts by about 1e-3 per iteration).
 const STAGNATION: f64 = 0.3;
@@ -220,9 +223,7 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     let t0 = 0.0 - n_pre as f64 * h; // not -0.0 without pre-actuation
     let mut horizon = Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0 };
     let (q, iterations) = solve_positions(&mut horizon, &first, options.max_iterations)?;
-    let mut solution = complete(&horizon, &q, &first, t0, n_pre as f64 * h, n_post as f64 * h, unstable_rates);
-    solution.iterations = iterations;
-    Ok(solution)
+    complete(&horizon, &q, &first, (t0, n_pre as f64 * h, n_post as f64 * h), unstable_rates, iterations)
 }
 
 /// Newton over the window from the quasi-static guess: the rest state of
@@ -290,17 +291,47 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
     Err(NoncausalError::NotConverged { iterations: max_iterations, step: last_step })
 }
 
+/// One sample's motor positions from its actuated rows, starting from
+/// `x.q_m`, the speeds the BDF's, `v_m = c_v q_m + history` (`history`:
+/// the earlier samples' share): one Newton step for linear gearboxes,
+/// else iterated. Sets `x.q_m` and `x.v_m`; `None` if a step is not finite.
+pub(crate) fn motor_positions<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    roles: &RowRoles<N, M>,
+    x: &mut State<N, M>,
+    a_a: &SVector<f64, N>,
+    z: &SVector<f64, M>,
+    (c_v, history): (f64, SVector<f64, M>),
+    max_iterations: usize,
+) -> Option<()> {
+    let trig = flexdae_model::Trig::of(&x.q_a);
+    for _ in 0..max_iterations {
+        x.v_m = x.q_m * c_v + history;
+        let system = robot.newton_system(x, a_a, c_v, 0.0, z, &trig);
+        let r = SVector::<f64, M>::from_fn(|j, _| system.r[roles.motor_dof[j]]);
+        let delta = r.component_div(&system.motor_slopes);
+        if !flexdae_model::all_finite(&delta) {
+            return None;
+        }
+        x.q_m -= delta;
+        if R::INFO.linear_gearboxes || delta.amax() <= 8.0 * f64::EPSILON * x.q_m.amax().max(1.0) {
+            break;
+        }
+    }
+    x.v_m = x.q_m * c_v + history;
+    Some(())
+}
+
 /// Motor positions from the actuated rows, sample by sample (a stable first-order
 /// recurrence through the gearbox dampers), then the torques.
 fn complete<R: Model<N, M>, const N: usize, const M: usize>(
     horizon: &Horizon<'_, R, N, M>,
     q: &[SVector<f64, N>],
     first: &State<N, M>,
-    t0: f64,
-    pre: f64,
-    post: f64,
+    (t0, pre, post): (f64, f64, f64),
     unstable_rates: Vec<f64>,
-) -> NoncausalSolution<N, M> {
+    iterations: usize,
+) -> Result<NoncausalSolution<N, M>, NoncausalError> {
     let (robot, h, depth) = (horizon.robot, horizon.h, horizon.history());
     let alpha = &horizon.alpha;
     let c_v = alpha[0] / h;
@@ -313,24 +344,15 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
         pre_actuation: pre,
         post_actuation: post,
         unstable_rates,
-        iterations: 0,
+        iterations,
         max_constraint_residual: 0.0,
     };
     for n in depth..q.len() {
         let (mut x, a) = horizon.motion(q, n);
         let history_m: SVector<f64, M> = (1..alpha.len()).fold(SVector::zeros(), |s, i| s + q_m[n - i] * alpha[i]) / h;
         x.q_m = q_m[n - 1];
-        for _ in 0..8 {
-            x.v_m = x.q_m * c_v + history_m;
-            let system = robot.newton_system(&x, &a, c_v, 0.0, &horizon.z[n], &flexdae_model::Trig::of(&x.q_a));
-            let r = SVector::<f64, M>::from_fn(|j, _| system.r[horizon.roles.motor_dof[j]]);
-            let delta = r.component_div(&system.motor_slopes);
-            x.q_m -= delta;
-            if R::INFO.linear_gearboxes || delta.amax() <= 8.0 * f64::EPSILON * x.q_m.amax().max(1.0) {
-                break;
-            }
-        }
-        x.v_m = x.q_m * c_v + history_m;
+        motor_positions(robot, &horizon.roles, &mut x, &a, &horizon.z[n], (c_v, history_m), MOTOR_ITERATIONS)
+            .ok_or(NoncausalError::NotFinite { iterations })?;
         q_m[n] = x.q_m;
         v_m[n] = x.v_m;
         let a_m = (1..alpha.len()).fold(x.v_m * alpha[0], |s, i| s + v_m[n - i] * alpha[i]) / h;
@@ -340,5 +362,5 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
         solution.u.push(robot.motor_torque(&x, &a_m));
         solution.states.push(x);
     }
-    solution
+    Ok(solution)
 }

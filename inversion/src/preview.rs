@@ -14,7 +14,7 @@
 //! `xi`: its preview step is the causal one.
 
 use crate::boundary::{BoundaryError, RestBoundary};
-use crate::weights;
+use crate::{motor_positions, weights};
 use flexdae_model::{Model, State, Trig};
 use flexdae_solver::linalg::Lu;
 use flexdae_solver::{RowRoles, StepError};
@@ -330,20 +330,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let a = (1..self.beta.len()).fold(q * self.beta[0], |s, i| s + self.q[len - i] * self.beta[i]) / (h * h);
         let hist_m = (1..self.alpha.len()).fold(SVector::<f64, M>::zeros(), |s, i| s + self.q_m[len_m - i] * self.alpha[i]) / h;
         let mut x = State { q_a: q, q_m: self.q_m[len_m - 1], v_a: v, v_m: SVector::zeros() };
-        for _ in 0..MAX_ITERATIONS {
-            x.v_m = x.q_m * c_v + hist_m;
-            let system = self.robot.newton_system(&x, &a, c_v, 0.0, z, &Trig::of(&q));
-            let r = SVector::<f64, M>::from_fn(|j, _| system.r[self.roles.motor_dof[j]]);
-            let delta = r.component_div(&system.motor_slopes);
-            if !delta.iter().all(|v| v.is_finite()) {
-                return Err(StepError::NotFinite { t, what: "motor positions" });
-            }
-            x.q_m -= delta;
-            if R::INFO.linear_gearboxes || delta.amax() <= 8.0 * f64::EPSILON * x.q_m.amax().max(1.0) {
-                break;
-            }
-        }
-        x.v_m = x.q_m * c_v + hist_m;
+        motor_positions(&self.robot, &self.roles, &mut x, &a, z, (c_v, hist_m), MAX_ITERATIONS)
+            .ok_or(StepError::NotFinite { t, what: "motor positions" })?;
         let a_m = (1..self.alpha.len()).fold(x.v_m * self.alpha[0], |s, i| s + self.v_m[len_m - i] * self.alpha[i]) / h;
         let u = self.robot.motor_torque(&x, &a_m);
         if !u.iter().all(|v| v.is_finite()) {
