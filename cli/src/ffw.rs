@@ -72,6 +72,11 @@ fn solution_csv<const N: usize, const M: usize>(t: &[f64], u: &[SVector<f64, M>]
     s
 }
 
+/// Write the output CSV; the error names the file.
+fn write_solution<const N: usize, const M: usize>(out: &Path, t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> Result<(), String> {
+    std::fs::write(out, solution_csv(t, u, states)).map_err(|e| format!("{}: {e}", out.display()))
+}
+
 /// What `flexdae ffw` was asked.
 pub struct Request<'a> {
     pub spec: &'a Path,
@@ -148,7 +153,7 @@ impl RobotVisitor for Solve<'_> {
         let t0 = self.reference.t[0];
         let result = solve_trajectory(robot.clone(), request.h, request.order, x0, t0, &z, options);
         let write = |solution: &Solution<N, M>| {
-            std::fs::write(request.out, solution_csv(&solution.t, &solution.u, &solution.states)).map_err(|e| format!("{}: {e}", request.out.display()))
+            write_solution(request.out, &solution.t, &solution.u, &solution.states)
         };
         match result {
             Ok(solution) => {
@@ -237,7 +242,7 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     let started = std::time::Instant::now();
     let solution = solve_noncausal(robot, request.h, request.order, z, &x0.q_a, options).map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
     let seconds = started.elapsed().as_secs_f64();
-    std::fs::write(request.out, solution_csv(&solution.t, &solution.u, &solution.states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
+    write_solution(request.out, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
     Ok(format!(
         "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window in {:.3} s, written to {}",
@@ -286,12 +291,12 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
                 states.push(sample.state);
             }
             Err(e) => {
-                std::fs::write(request.out, solution_csv(&t, &u, &states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
+                write_solution(request.out, &t, &u, &states)?;
                 return Err(format!("{}: preview: {e} (the {} samples before it are in {})", request.reference.display(), t.len(), request.out.display()));
             }
         }
     }
-    std::fs::write(request.out, solution_csv(&t, &u, &states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
+    write_solution(request.out, &t, &u, &states)?;
     times.sort_by(f64::total_cmp);
     let quantile = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize] * 1e6;
     Ok(format!(
