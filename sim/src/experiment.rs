@@ -138,23 +138,7 @@ impl Experiment {
         &self,
         robot: &R,
     ) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
-        if self.initial_configuration.len() != N {
-            return Err(format!(
-                "initial_configuration: {} values for a robot with {N} arm DOFs",
-                self.initial_configuration.len()
-            ));
-        }
-        let guess = SVector::<f64, N>::from_column_slice(&self.initial_configuration);
-        let p = &self.path;
-        let path = CirclePath::through(
-            robot.tool_pose(&guess).0,
-            Vector3::from(p.toward_centre),
-            Vector3::from(p.heading),
-            p.radius,
-            self.profile()?,
-        );
-        let map = OutputMap::<M>::new(R::INFO.outputs, &robot.output(&guess));
-        Ok((guess, path, map))
+        circle_from_start(robot, &self.initial_configuration, &self.path, self.profile()?)
     }
 
     /// The path angle profile.
@@ -168,6 +152,24 @@ impl Experiment {
         )
         .map_err(|e| format!("path: {e}"))
     }
+}
+
+/// The start configuration guess (its length checked against the robot), the
+/// circle of `path` through its tool point with the path angle `angle`, and
+/// the output map.
+pub fn circle_from_start<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    initial_configuration: &[f64],
+    path: &PathSpec,
+    angle: impl crate::profile::Motion + Send + Sync + 'static,
+) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
+    if initial_configuration.len() != N {
+        return Err(format!("initial_configuration: {} values for a robot with {N} arm DOFs", initial_configuration.len()));
+    }
+    let guess = SVector::<f64, N>::from_column_slice(initial_configuration);
+    let (toward, heading) = (Vector3::from(path.toward_centre), Vector3::from(path.heading));
+    let circle = CirclePath::through(robot.tool_pose(&guess).0, toward, heading, path.radius, angle);
+    Ok((guess, circle, OutputMap::new(R::INFO.outputs, &robot.output(&guess))))
 }
 
 /// Feedforward methods compared.

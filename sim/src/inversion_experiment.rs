@@ -5,7 +5,7 @@
 //! flexible-joint feedforward, and PID alone (with the static torques and
 //! motor positions of each reference point), for several tool masses.
 
-use crate::experiment::{PathSpec, PidSpec};
+use crate::experiment::{PathSpec, PidSpec, circle_from_start};
 use crate::hold::Hold;
 use crate::path::{CirclePath, OutputMap};
 use crate::pid::PidGains;
@@ -15,7 +15,7 @@ use crate::run::{LoopSetup, Outcome, References, closed_loop, sample_outputs};
 use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
 use flexdae_model::{Model, State};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
-use nalgebra::{SVector, Vector3};
+use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -132,26 +132,20 @@ pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(
     experiment: &InversionExperiment,
     robot: &R,
 ) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
-    if experiment.initial_configuration.len() != N {
-        return Err(format!("initial_configuration: {} values for a robot with {N} arm DOFs", experiment.initial_configuration.len()));
-    }
-    let guess = SVector::<f64, N>::from_column_slice(&experiment.initial_configuration);
-    let p = &experiment.path;
+    let (p, configuration) = (&experiment.path, &experiment.initial_configuration);
     let angle = 2.0 * std::f64::consts::PI * p.turns;
-    let (start, toward, heading) = (robot.tool_pose(&guess).0, Vector3::from(p.toward_centre), Vector3::from(p.heading));
-    let path = match experiment.smoothness {
+    match experiment.smoothness {
         Some(n) => {
             // p'(1/2) = (2n+1)! / (n!^2 4^n): the duration that peaks at the speed
             let peak_slope = (1..=n).fold(1.0, |acc, i| acc * (n + i) as f64 / i as f64 / 4.0) * (2 * n + 1) as f64;
             let duration = angle * p.radius * peak_slope / p.speed;
-            CirclePath::through(start, toward, heading, p.radius, PolynomialStep::new(angle, duration, n))
+            circle_from_start(robot, configuration, p, PolynomialStep::new(angle, duration, n))
         }
         None => {
             let profile = SnapProfile::new(angle, p.speed / p.radius, p.acceleration / p.radius, p.ramp_time).map_err(|e| format!("path: {e}"))?;
-            CirclePath::through(start, toward, heading, p.radius, profile)
+            circle_from_start(robot, configuration, p, profile)
         }
-    };
-    Ok((guess, path, OutputMap::new(R::INFO.outputs, &robot.output(&guess))))
+    }
 }
 
 /// Every method and tool mass of the experiment; `flexible_joint` adds the
