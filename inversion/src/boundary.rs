@@ -15,6 +15,7 @@
 
 use flexdae_model::{Model, State, Trig};
 use flexdae_solver::RowRoles;
+use flexdae_solver::linalg::smallest_eigenvectors;
 use nalgebra::{DMatrix, SVector};
 
 /// Why the boundary conditions could not be set up at a rest state.
@@ -110,16 +111,9 @@ impl<const N: usize, const M: usize> Pieces<N, M> {
     }
 }
 
-/// Orthonormal basis of the null space of the `M x N` matrix `c` (rank `M`).
+/// Orthonormal basis of the `free`-dimensional null space of `c`.
 pub(crate) fn null_space(c: &DMatrix<f64>, free: usize) -> Option<DMatrix<f64>> {
-    let eigen = nalgebra::SymmetricEigen::new(c.transpose() * c);
-    let mut order: Vec<usize> = (0..eigen.eigenvalues.len()).collect();
-    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
-    let largest = eigen.eigenvalues[order[order.len() - 1]].max(f64::MIN_POSITIVE);
-    if order.len() > free && eigen.eigenvalues[order[free]] <= 1e-10 * largest {
-        return None;
-    }
-    Some(DMatrix::from_fn(c.ncols(), free, |i, j| eigen.eigenvectors[(i, order[j])]))
+    smallest_eigenvectors(c.transpose() * c, free)
 }
 
 /// The matrix sign function by the scaled Newton iteration `S <- (c S + (c S)^-1) / 2`.

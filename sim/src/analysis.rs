@@ -2,6 +2,7 @@
 //! and the zero dynamics (the minimum-phase check) at any state.
 
 use flexdae_model::{Model, State};
+use flexdae_solver::linalg::smallest_eigenvectors;
 use nalgebra::{DMatrix, SymmetricEigen};
 
 /// Natural frequencies (Hz, ascending) of the model linearised at the rest state
@@ -88,20 +89,6 @@ impl std::fmt::Display for ZeroDynamicsError {
 }
 
 impl std::error::Error for ZeroDynamicsError {}
-
-/// Orthonormal basis of the `count` eigenvectors of the symmetric `gram`
-/// with the smallest eigenvalues, or `None` when the gap above them is not
-/// clear (the eigenvalue above the basis is below `1e-10` of the largest).
-fn smallest_eigenvectors(gram: DMatrix<f64>, count: usize) -> Option<DMatrix<f64>> {
-    let eigen = SymmetricEigen::new(gram);
-    let mut order: Vec<usize> = (0..eigen.eigenvalues.len()).collect();
-    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
-    let largest = eigen.eigenvalues[order[order.len() - 1]];
-    if order.len() > count && eigen.eigenvalues[order[count]] <= 1e-10 * largest.max(f64::MIN_POSITIVE) {
-        return None;
-    }
-    Some(DMatrix::from_fn(eigen.eigenvectors.nrows(), count, |i, j| eigen.eigenvectors[(i, order[j])]))
-}
 
 /// Poles (1/s) of the zero dynamics, linearised at the state `x` with arm
 /// accelerations `a_a`: the motion the arm's elastic DOFs make while the

@@ -1,4 +1,5 @@
-//! Dense LU with partial pivoting for fixed sizes.
+//! Dense LU with partial pivoting for fixed sizes, and the symmetric
+//! eigenvectors that give null spaces.
 //!
 //! nalgebra's `lu()` needs `DimMin` bounds that a generic `const N` cannot meet,
 //! so the solver carries this small in-place factorisation. Kept factors let a
@@ -86,6 +87,21 @@ impl<const N: usize> Lu<N> {
         }
         inverse
     }
+}
+
+/// Orthonormal basis of the `count` eigenvectors of the symmetric `gram`
+/// with the smallest eigenvalues (for `C^T C`, the null space of `C`), or
+/// `None` when the gap above them is not clear (the eigenvalue above the
+/// basis is below `1e-10` of the largest).
+pub fn smallest_eigenvectors(gram: nalgebra::DMatrix<f64>, count: usize) -> Option<nalgebra::DMatrix<f64>> {
+    let eigen = nalgebra::SymmetricEigen::new(gram);
+    let mut order: Vec<usize> = (0..eigen.eigenvalues.len()).collect();
+    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
+    let largest = eigen.eigenvalues[order[order.len() - 1]];
+    if order.len() > count && eigen.eigenvalues[order[count]] <= 1e-10 * largest.max(f64::MIN_POSITIVE) {
+        return None;
+    }
+    Some(nalgebra::DMatrix::from_fn(eigen.eigenvectors.nrows(), count, |i, j| eigen.eigenvectors[(i, order[j])]))
 }
 
 #[cfg(test)]
