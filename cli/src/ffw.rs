@@ -1,7 +1,7 @@
 //! `flexdae ffw`: the feedforward of a sampled reference, CSV in and out.
 
 use crate::robot::resolve;
-use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
+use flexdae_inversion::{NoncausalOptions, Preview, resolved_order, solve_noncausal};
 use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
@@ -82,7 +82,8 @@ pub struct Request<'a> {
     pub spec: &'a Path,
     pub reference: &'a Path,
     pub h: f64,
-    pub order: usize,
+    /// BDF order; `None`: 1 for the causal solve, [`stable_inversion_order`]'s otherwise.
+    pub order: Option<usize>,
     pub startup: Startup,
     pub guess: Option<Vec<f64>>,
     pub out: &'a Path,
@@ -131,11 +132,13 @@ impl RobotVisitor for Solve<'_> {
         }
         let x0 = rest_state(&robot, &z[0], &request.guess)?;
         check_decoupling(&robot, &x0, request.reference)?;
-        if let Some(options) = &request.noncausal {
-            return noncausal(&robot, request, &z, &x0, options);
-        }
-        if let Some(look_ahead) = request.preview {
-            return preview(robot, request, &z, &x0, look_ahead);
+        if request.noncausal.is_some() || request.preview.is_some() {
+            let (order, note) = stable_inversion_order(&robot, request, &x0, &z[0])?;
+            let summary = match (&request.noncausal, request.preview) {
+                (Some(options), _) => noncausal(&robot, request, order, &z, &x0, options),
+                (None, look_ahead) => preview(robot, request, order, &z, &x0, look_ahead.flatten()),
+            };
+            return summary.map(|s| note + &s);
         }
         if let Ok(poles) = zero_dynamics(&robot, &x0, &SVector::zeros())
             && let Some(pole) = poles.first().filter(|p| p.re > 0.0)
@@ -151,7 +154,7 @@ impl RobotVisitor for Solve<'_> {
         let mut options = Options { startup: request.startup, ..Options::default() };
         options.newton.tolerance = request.tolerance;
         let t0 = self.reference.t[0];
-        let result = solve_trajectory(robot.clone(), request.h, request.order, x0, t0, &z, options);
+        let result = solve_trajectory(robot.clone(), request.h, request.order.unwrap_or(1), x0, t0, &z, options);
         let write = |solution: &Solution<N, M>| {
             write_solution(request.out, &solution.t, &solution.u, &solution.states)
         };
@@ -231,16 +234,32 @@ fn check_decoupling<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x
     }
 }
 
+/// The BDF order of stable inversion: the one asked for, or 4 unless it
+/// makes a decaying internal mode grow at the start (then 2), with a note
+/// saying why.
+fn stable_inversion_order<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, request: &Request<'_>, x0: &State<N, M>, z0: &SVector<f64, M>) -> Result<(usize, String), String> {
+    if let Some(order) = request.order {
+        return Ok((order, String::new()));
+    }
+    let (order, passed_over) = resolved_order(robot, request.h, DEFAULT_INVERSION_ORDER, x0, z0).map_err(|e| format!("{}: {e}", request.reference.display()))?;
+    Ok((order, passed_over.map_or_else(String::new, |e| format!("{e}; so BDF {order}: "))))
+}
+
+/// The BDF order of `--noncausal` and `--preview` when none is given (the
+/// accurate one of the causal demo), if it resolves the internal dynamics.
+const DEFAULT_INVERSION_ORDER: usize = 4;
+
 /// `flexdae ffw --noncausal`: the whole window at once.
 fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     request: &Request<'_>,
+    order: usize,
     z: &[SVector<f64, M>],
     x0: &State<N, M>,
     options: &NoncausalOptions,
 ) -> Result<String, String> {
     let started = std::time::Instant::now();
-    let solution = solve_noncausal(robot, request.h, request.order, z, &x0.q_a, options).map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
+    let solution = solve_noncausal(robot, request.h, order, z, &x0.q_a, options).map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
     let seconds = started.elapsed().as_secs_f64();
     write_solution(request.out, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
@@ -262,6 +281,7 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
 fn preview<const N: usize, const M: usize, R: Model<N, M>>(
     robot: R,
     request: &Request<'_>,
+    order: usize,
     z: &[SVector<f64, M>],
     x0: &State<N, M>,
     look_ahead: Option<f64>,
@@ -272,10 +292,10 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
         Some(s) => return Err(format!("--preview-time must be a number >= 0 (got {s})")),
         None => None,
     };
-    let probe = Preview::new(robot.clone(), h, request.order, *x0, z[0], 0.0, samples).map_err(|e| e.to_string())?;
+    let probe = Preview::new(robot.clone(), h, order, *x0, z[0], 0.0, samples).map_err(|e| e.to_string())?;
     let p = probe.preview();
     let t0 = 0.0 - p as f64 * h; // not -0.0 without preview
-    let mut solver = Preview::new(robot.clone(), h, request.order, *x0, z[0], t0, samples).map_err(|e| e.to_string())?;
+    let mut solver = Preview::new(robot.clone(), h, order, *x0, z[0], t0, samples).map_err(|e| e.to_string())?;
     let reference = |k: isize| z[k.clamp(0, z.len() as isize - 1) as usize];
     let (mut t, mut u, mut states) = (vec![t0], vec![robot.motor_torque(x0, &SVector::zeros())], vec![*x0]);
     let mut times = Vec::with_capacity(z.len() + 2 * p);
@@ -338,8 +358,8 @@ pub fn run(request: &Request<'_>) -> Result<String, String> {
     if !(request.h.is_finite() && request.h > 0.0) {
         return Err(format!("--h must be a positive number (got {})", request.h));
     }
-    if !(1..=flexdae_solver::bdf::MAX_ORDER).contains(&request.order) {
-        return Err(format!("--order must be 1 to {} (got {})", flexdae_solver::bdf::MAX_ORDER, request.order));
+    if let Some(order) = request.order.filter(|k| !(1..=flexdae_solver::bdf::MAX_ORDER).contains(k)) {
+        return Err(format!("--order must be 1 to {} (got {order})", flexdae_solver::bdf::MAX_ORDER));
     }
     if !(request.tolerance.is_finite() && request.tolerance >= 0.0) {
         return Err(format!("--tolerance must be a number >= 0 (got {})", request.tolerance));

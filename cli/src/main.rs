@@ -45,7 +45,8 @@ enum Command {
         /// Sample time, s.
         #[arg(long)]
         h: f64,
-        /// BDF order, 1 to 6 (default: 1, or 4 with --noncausal).
+        /// BDF order, 1 to 6 (default: 1; with --noncausal or --preview 4, or 2 where 4 would
+        /// make a decaying internal mode grow).
         #[arg(long)]
         order: Option<usize>,
         /// How the BDF history starts: the robot at rest before t_0, or order ramp-up.
@@ -177,7 +178,7 @@ fn main() -> ExitCode {
             spec: &spec,
             reference: &reference,
             h,
-            order: order.unwrap_or(if noncausal || preview { 4 } else { 1 }),
+            order,
             noncausal: noncausal.then_some(flexdae_inversion::NoncausalOptions { pre_actuation, post_actuation, ..Default::default() }),
             preview: preview.then_some(preview_time),
             allow_rough,

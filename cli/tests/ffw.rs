@@ -169,19 +169,25 @@ fn a_non_minimum_phase_robot_is_pointed_to_stable_inversion() {
     assert!(message.contains("not minimum phase at the start (zero-dynamics pole at +") && message.contains("--noncausal"), "{message}");
 }
 
+/// A 20 mm move of spatial3r's tool in 0.15 s (C^4), from the start of its
+/// benchmark circle, 0.2 s sampled at `h`, into `dir/z.csv`.
+fn spatial3r_move(dir: &Path, h: f64) {
+    let start = spatial3r_circle(dir, 2)[0][1..].to_vec();
+    let mut reference = String::from("t,z1,z2,z3\n");
+    for k in 0..=(0.2 / h).round() as usize {
+        let s = (k as f64 * h / 0.15).min(1.0);
+        let p = s.powi(5) * (126.0 - 420.0 * s + 540.0 * s * s - 315.0 * s.powi(3) + 70.0 * s.powi(4));
+        reference += &format!("{:e},{:e},{:e},{:e}\n", k as f64 * h, start[0], start[1] + 0.02 * p, start[2] + 0.01 * p);
+    }
+    std::fs::write(dir.join("z.csv"), reference).unwrap();
+}
+
 /// `--noncausal` on the non-minimum-phase spatial3r: a 20 mm move that the
 /// causal feedforward cannot follow; the rows start at rest at `-T_pre`.
 #[test]
 fn noncausal_inverts_a_non_minimum_phase_move() {
     let dir = scratch("noncausal");
-    let start = spatial3r_circle(&dir, 2)[0][1..].to_vec();
-    let mut reference = String::from("t,z1,z2,z3\n");
-    for k in 0..=400 {
-        let s = (k as f64 * 0.0005 / 0.15).min(1.0);
-        let p = s.powi(5) * (126.0 - 420.0 * s + 540.0 * s * s - 315.0 * s.powi(3) + 70.0 * s.powi(4));
-        reference += &format!("{:e},{:e},{:e},{:e}\n", k as f64 * 0.0005, start[0], start[1] + 0.02 * p, start[2] + 0.01 * p);
-    }
-    std::fs::write(dir.join("z.csv"), reference).unwrap();
+    spatial3r_move(&dir, 0.0005);
     let run = |extra: &[&str]| ffw_of("spatial3r.yaml", &dir, "0.0005", extra).0;
     assert_eq!(run(&[]).status.code(), Some(2), "the causal feedforward should fail on this move");
     // the controller's preview solver on the same move: 20 ms ahead, rows from -20 ms
@@ -205,5 +211,25 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
     assert!((rows[0][0] + 0.134).abs() < 1e-12 && (rows[rows.len() - 1][0] - 0.25).abs() < 1e-9);
     // row 0 is the rest state: every speed zero
     assert!(rows[0][1 + 3 + 8 + 3..].iter().all(|v| *v == 0.0), "{:?}", rows[0]);
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+}
+
+/// At h = 2 ms, BDF 4 would make a decaying internal mode of spatial3r (at
+/// 61 Hz) grow: asked for, it is refused with the mode named; by default the
+/// noncausal solve says so and takes BDF 2.
+#[test]
+fn an_order_that_makes_internal_modes_grow_is_passed_over() {
+    let dir = scratch("unresolved");
+    spatial3r_move(&dir, 0.002);
+    let run = |extra: &[&str]| ffw_of("spatial3r.yaml", &dir, "0.002", extra).0;
+    let refused = run(&["--noncausal", "--order", "4", "--post-actuation", "0.05"]);
+    assert_eq!(refused.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&refused.stderr);
+    assert!(message.contains("BDF 4 at h = 0.002 s makes 1 decaying internal mode(s) grow, at [61] Hz"), "{message}");
+    let output = run(&["--noncausal", "--post-actuation", "0.05"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let message = String::from_utf8_lossy(&output.stdout);
+    assert!(message.contains("at [61] Hz") && message.contains("so BDF 2: "), "{message}");
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert!(rows.iter().flatten().all(|v| v.is_finite()));
 }

@@ -16,7 +16,7 @@
 use flexdae_model::{Model, State, Trig};
 use flexdae_solver::RowRoles;
 use flexdae_solver::linalg::smallest_eigenvectors;
-use nalgebra::{DMatrix, SVector};
+use nalgebra::{Complex, DMatrix, SVector};
 
 /// Why the boundary conditions could not be set up at a rest state.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,15 +29,36 @@ pub enum BoundaryError {
     /// A root of the internal dynamics lies on the unit circle (an undamped
     /// or rigid internal mode), which has no stable/unstable split.
     Dichotomy,
+    /// The BDF makes decaying internal modes grow: they lie in its
+    /// instability region (BDF 3-6 near the imaginary axis, lightly damped
+    /// modes with `|h s|` of order 1). Their frequencies, Hz.
+    Unresolved {
+        /// The BDF order.
+        order: usize,
+        /// The sample time, s.
+        h: f64,
+        /// Frequencies of the modes, Hz, ascending.
+        frequencies_hz: Vec<f64>,
+    },
 }
 
 impl std::fmt::Display for BoundaryError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::OutputRank => "the output Jacobian dGamma/dq_a has rank below the number of outputs",
-            Self::Decoupling => "the elastic rows do not determine the internal motion (rank-deficient decoupling)",
-            Self::Dichotomy => "an internal mode neither grows nor decays (a root on the unit circle): no stable/unstable split",
-        })
+        match self {
+            Self::OutputRank => f.write_str("the output Jacobian dGamma/dq_a has rank below the number of outputs"),
+            Self::Decoupling => f.write_str("the elastic rows do not determine the internal motion (rank-deficient decoupling)"),
+            Self::Dichotomy => f.write_str("an internal mode neither grows nor decays (a root on the unit circle): no stable/unstable split"),
+            Self::Unresolved { order, h, frequencies_hz } => {
+                let list: Vec<String> = frequencies_hz.iter().map(|v| format!("{v:.0}")).collect();
+                write!(
+                    f,
+                    "BDF {order} at h = {h} s makes {} decaying internal mode(s) grow, at [{}] Hz (they lie in its instability \
+                     region): choose a lower order (BDF 1-2 have none) or a smaller h",
+                    list.len(),
+                    list.join(", ")
+                )
+            }
+        }
     }
 }
 
@@ -50,8 +71,6 @@ pub(crate) struct RestBoundary<const N: usize> {
     pub q_rest: SVector<f64, N>,
     /// Orthonormal basis of the null space of `dGamma/dq_a` (`N x f`).
     pub basis: DMatrix<f64>,
-    /// The arm's damping matrix (see [`damping`]).
-    pub damping: nalgebra::SMatrix<f64, N, N>,
     /// `R_i = E B_i T`, `i = 0..2k`: `sum_i R_i eta_{n-i} = -sum_i G_i dz_{n-i}`.
     pub recurrence: Vec<DMatrix<f64>>,
     /// `G_i = E B_i C^+`: how the reference's deviation from rest drives it.
@@ -69,8 +88,10 @@ pub(crate) struct RestBoundary<const N: usize> {
     pub stable_rates: Vec<f64>,
 }
 
-/// `M_a`, the damping `D` and the stiffness `K - dg/dq_a` at a state: the
-/// pieces of every Jacobian block (the iteration matrix is linear in `c_v`, `c_a`).
+/// The exact derivatives of the arm residual at a state, `dr/da_a = M_a`,
+/// `dr/dv_a` and `dr/dq_a` (motion terms included, so that Newton over the
+/// window converges quadratically), with the residual and the output: the
+/// pieces of every Jacobian block.
 pub(crate) struct Pieces<const N: usize, const M: usize> {
     pub mass: nalgebra::SMatrix<f64, N, N>,
     pub damping: nalgebra::SMatrix<f64, N, N>,
@@ -80,23 +101,17 @@ pub(crate) struct Pieces<const N: usize, const M: usize> {
     pub output_error: SVector<f64, M>,
 }
 
-/// The damping matrix `D` of the arm: the iteration matrix's slope in `c_v`.
-/// The spec's dampers are linear, so it is the same at every state.
-pub(crate) fn damping<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>, z: &SVector<f64, M>) -> nalgebra::SMatrix<f64, N, N> {
-    let (trig, a) = (Trig::of(&x.q_a), SVector::zeros());
-    robot.newton_system(x, &a, 1.0, 0.0, z, &trig).newton_matrix - robot.newton_system(x, &a, 0.0, 0.0, z, &trig).newton_matrix
-}
-
 impl<const N: usize, const M: usize> Pieces<N, M> {
-    pub fn at<R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>, z: &SVector<f64, M>, damping: &nalgebra::SMatrix<f64, N, N>) -> Self {
-        let still = robot.newton_system(x, a_a, 0.0, 0.0, z, &Trig::of(&x.q_a));
+    pub fn at<R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>, z: &SVector<f64, M>) -> Self {
+        let (residual, output_error) = robot.newton_residual(x, a_a, z, &Trig::of(&x.q_a));
+        let slopes = robot.arm_residual_jacobians(x, a_a);
         Self {
             mass: robot.mass_matrix(&x.q_a),
-            damping: *damping,
-            stiffness: still.newton_matrix,
-            dz_dq_a: still.dz_dq_a,
-            residual: still.r,
-            output_error: still.output_error,
+            damping: slopes.dv_a,
+            stiffness: slopes.dq_a,
+            dz_dq_a: robot.output_jacobian(&x.q_a),
+            residual,
+            output_error,
         }
     }
 
@@ -159,8 +174,7 @@ impl<const N: usize> RestBoundary<N> {
         let free = N - M;
         let depth = beta.len() - 1;
         let dim = depth * free;
-        let damping = damping(robot, x, z);
-        let pieces = Pieces::at(robot, x, &SVector::zeros(), z, &damping);
+        let pieces = Pieces::at(robot, x, &SVector::zeros(), z);
         let c = DMatrix::from_fn(M, N, |i, j| pieces.dz_dq_a[(i, j)]);
         let basis = if free == 0 { DMatrix::zeros(N, 0) } else { null_space(&c, free).ok_or(BoundaryError::OutputRank)? };
         let q_rest = x.q_a;
@@ -169,7 +183,6 @@ impl<const N: usize> RestBoundary<N> {
             return Ok(Self {
                 q_rest,
                 basis,
-                damping,
                 recurrence: Vec::new(),
                 reference_input: Vec::new(),
                 phi: empty.clone(),
@@ -196,7 +209,7 @@ impl<const N: usize> RestBoundary<N> {
         for r in free..dim {
             phi[(r, r - free)] = 1.0;
         }
-        let (unstable_rates, stable_rates) = rates(&phi, h, free)?;
+        let (unstable_rates, stable_rates) = rates(&phi, h, alpha, free)?;
         let identity = DMatrix::identity(dim, dim);
         let cayley = (&phi + &identity) * (&phi - &identity).try_inverse().ok_or(BoundaryError::Dichotomy)?;
         let s = sign(cayley).ok_or(BoundaryError::Dichotomy)?;
@@ -205,7 +218,6 @@ impl<const N: usize> RestBoundary<N> {
         Ok(Self {
             q_rest,
             basis,
-            damping,
             recurrence,
             reference_input,
             phi,
@@ -222,14 +234,37 @@ impl<const N: usize> RestBoundary<N> {
     }
 }
 
+/// The continuous eigenvalue `s` that the BDF root `zeta` stands for: both
+/// velocities and accelerations are the BDF difference `sum_i alpha_i
+/// zeta^-i / h` applied to `zeta^n`, so the recurrence at `zeta` is the
+/// linearised internal dynamics `E (M s^2 + D s + K) T` at that `s`.
+fn continuous_eigenvalue(zeta: Complex<f64>, alpha: &[f64], h: f64) -> Complex<f64> {
+    let inverse = zeta.inv();
+    let (sum, _) = alpha.iter().fold((Complex::new(0.0, 0.0), Complex::new(1.0, 0.0)), |(sum, power), a| (sum + power * *a, power * inverse));
+    sum / h
+}
+
 /// Growth rates of the roots outside the unit circle, and decay rates of the
 /// `2 f` slowest roots inside (the principal ones; the BDF's parasitic roots
-/// decay within a few samples), both ascending.
-fn rates(phi: &DMatrix<f64>, h: f64, free: usize) -> Result<(Vec<f64>, Vec<f64>), BoundaryError> {
+/// decay within a few samples), both ascending. A growing root whose mode
+/// decays in continuous time (`Re s < 0`) is the BDF's artefact: an error.
+fn rates(phi: &DMatrix<f64>, h: f64, alpha: &[f64], free: usize) -> Result<(Vec<f64>, Vec<f64>), BoundaryError> {
     let schur = nalgebra::Schur::try_new(phi.clone(), f64::EPSILON, 100_000).ok_or(BoundaryError::Dichotomy)?;
-    let logs: Vec<f64> = schur.complex_eigenvalues().iter().map(|zeta| zeta.norm().ln() / h).collect();
+    let roots = schur.complex_eigenvalues();
+    let logs: Vec<f64> = roots.iter().map(|zeta| zeta.norm().ln() / h).collect();
     if logs.iter().any(|r| r.abs() * h < 1e-9) {
         return Err(BoundaryError::Dichotomy);
+    }
+    let mut spurious: Vec<f64> = roots
+        .iter()
+        .filter(|zeta| zeta.norm() > 1.0 && zeta.im >= 0.0)
+        .map(|zeta| continuous_eigenvalue(*zeta, alpha, h))
+        .filter(|s| s.re < 0.0)
+        .map(|s| s.im.abs() / (2.0 * std::f64::consts::PI))
+        .collect();
+    if !spurious.is_empty() {
+        spurious.sort_by(f64::total_cmp);
+        return Err(BoundaryError::Unresolved { order: alpha.len() - 1, h, frequencies_hz: spurious });
     }
     let mut unstable: Vec<f64> = logs.iter().copied().filter(|r| *r > 0.0).collect();
     let mut stable: Vec<f64> = logs.iter().filter(|r| **r < 0.0).map(|r| -r).collect();
@@ -237,4 +272,44 @@ fn rates(phi: &DMatrix<f64>, h: f64, free: usize) -> Result<(Vec<f64>, Vec<f64>)
     stable.sort_by(f64::total_cmp);
     stable.truncate((2 * free).saturating_sub(unstable.len()));
     Ok((unstable, stable))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flexdae_spatial3r::Spatial3r;
+
+    /// Every root of the BDF recurrence stands for a pole of the continuous
+    /// zero dynamics (computed independently, `sim::analysis`), `k` roots a pole.
+    #[test]
+    fn each_root_of_the_recurrence_maps_to_a_continuous_pole() {
+        let robot = Spatial3r::nominal();
+        let guess = SVector::<f64, 8>::from_fn(|k, _| if Spatial3r::INFO.motors.contains(&Spatial3r::INFO.dofs[k]) { 0.3 } else { 0.0 });
+        let z = robot.output(&guess);
+        let x = flexdae_solver::initial_state_at_rest(&robot, &z, &guess).unwrap();
+        let poles = flexdae_sim::analysis::zero_dynamics(&robot, &x, &SVector::zeros()).unwrap();
+        let roles = RowRoles::of::<Spatial3r>().unwrap();
+        for order in [1, 2, 4] {
+            let (alpha, beta) = crate::weights(order);
+            let h = 0.0005;
+            let rest = RestBoundary::at_rest(&robot, &roles, &x, &z, h, &alpha, &beta).unwrap();
+            let roots = nalgebra::Schur::new(rest.phi.clone()).complex_eigenvalues();
+            assert_eq!(roots.len(), order * poles.len());
+            for zeta in roots.iter() {
+                let s = continuous_eigenvalue(*zeta, &alpha, h);
+                let nearest = poles.iter().map(|p| (p - s).norm() / p.norm()).fold(f64::INFINITY, f64::min);
+                assert!(nearest < 1e-6, "BDF {order}: root {zeta} stands for {s}, {nearest:.1e} from the nearest pole");
+            }
+        }
+    }
+
+    #[test]
+    fn a_root_on_the_exponential_stands_for_its_exponent() {
+        let (alpha, _) = crate::weights(4);
+        let (h, lambda) = (1e-3, Complex::new(-3.0, 200.0));
+        let s = continuous_eigenvalue((lambda * h).exp(), &alpha, h);
+        // the BDF 4 difference of exp(lambda t) is lambda (1 - (h lambda)^4 / 5 + ..)
+        let leading = (lambda * h).norm().powi(5) / 5.0 / h;
+        assert!(((s - lambda).norm() - leading).abs() < 0.1 * leading, "{s}: off by {:.3e}, leading term {leading:.3e}", (s - lambda).norm());
+    }
 }

@@ -117,7 +117,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
                 self.write_rows(&mut f, row, &r, &output_error, n);
                 continue;
             };
-            let pieces = Pieces::at(self.robot, &x, &a, &self.z[n], &self.start.damping);
+            let pieces = Pieces::at(self.robot, &x, &a, &self.z[n]);
             {
                 let lead = pieces.block(self.beta[0] / (self.h * self.h), self.alpha[0] / self.h, true);
                 for (r, &k) in self.roles.elastic().iter().enumerate() {

@@ -163,6 +163,41 @@ fn samples(seconds: f64, h: f64) -> usize {
     (seconds / h - 1e-9).ceil().max(0.0) as usize
 }
 
+/// The BDF order for stable inversion at the rest state `x` (output `z`):
+/// `highest`, unless its discretisation of the internal dynamics makes a
+/// decaying mode grow ([`BoundaryError::Unresolved`]); then BDF 2, which is
+/// A-stable and never does, with the error of `highest`. (BDF 3 is not
+/// A-stable either, and an order that only just resolves the internal
+/// dynamics leaves lightly damped roots near the unit circle, which slow the
+/// window's Newton iteration down to its rounding.)
+pub fn resolved_order<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    h: f64,
+    highest: usize,
+    x: &State<N, M>,
+    z: &SVector<f64, M>,
+) -> Result<(usize, Option<BoundaryError>), NoncausalError> {
+    if !(1..=bdf::MAX_ORDER).contains(&highest) {
+        return Err(NoncausalError::Input(format!("order must be 1 to {} (got {highest})", bdf::MAX_ORDER)));
+    }
+    let roles = RowRoles::of::<R>().ok_or(NoncausalError::Rest(InitialError::Structure))?;
+    let boundary = |order: usize| {
+        let (alpha, beta) = weights(order);
+        RestBoundary::at_rest(robot, &roles, x, z, h, &alpha, &beta)
+    };
+    match boundary(highest) {
+        Ok(_) => Ok((highest, None)),
+        Err(e @ BoundaryError::Unresolved { .. }) if highest > A_STABLE_ORDER => {
+            boundary(A_STABLE_ORDER).map_err(NoncausalError::Boundary)?;
+            Ok((A_STABLE_ORDER, Some(e)))
+        }
+        Err(e) => Err(NoncausalError::Boundary(e)),
+    }
+}
+
+/// The highest A-stable BDF order.
+const A_STABLE_ORDER: usize = 2;
+
 /// The stable-inversion feedforward of the reference `z[k] = Z(k h)`, `k =
 /// 0..`, for a robot resting before and after it (its rest states on the
 /// branch of `guess`), with BDF order `order`.

@@ -4,7 +4,8 @@
 
 mod support;
 
-use flexdae_inversion::{NoncausalOptions, solve_noncausal};
+use flexdae_inversion::boundary::BoundaryError;
+use flexdae_inversion::{NoncausalError, NoncausalOptions, resolved_order, solve_noncausal};
 use support::{actuated_at, closed_loop_errors};
 use flexdae_model::{Model, State};
 use flexdae_sim::profile::{Motion, PolynomialStep};
@@ -55,18 +56,24 @@ fn the_noncausal_feedforward_inverts_what_the_causal_one_cannot() {
     assert!(worst < 1e-6, "path error {worst:.3e} m");
 }
 
-/// The 6-axis robot: a 10 mm move in a tilted direction in 0.2 s, tool
-/// orientation held; the plant must stay within 1 um and 1 urad.
+/// A 10 mm move of the 6-axis robot in a tilted direction in 0.2 s (C^6),
+/// tool orientation held, sampled at `h` for `seconds`.
+fn industrial_move(robot: &flexdae_industrial6::Industrial6, h: f64, seconds: f64) -> (SVector<f64, 12>, Vec<SVector<f64, 6>>, impl Fn(f64) -> SVector<f64, 6>) {
+    let guess = actuated_at::<flexdae_industrial6::Industrial6, 12, 6>(0.3);
+    let start = robot.output(&guess);
+    let step = PolynomialStep::new(0.01, 0.2, 6);
+    let direction = SVector::<f64, 6>::from([0.6, 0.5, 0.62, 0.0, 0.0, 0.0]);
+    let at = move |t: f64| start + direction * step.at(t)[0];
+    let z = (0..=(seconds / h).round() as usize).map(|k| at(k as f64 * h)).collect();
+    (guess, z, at)
+}
+
+/// The 6-axis robot: the plant must stay within 1 um and 1 urad.
 #[test]
 fn the_industrial_robot_follows_a_move_it_cannot_follow_causally() {
     use flexdae_industrial6::Industrial6;
     let robot = Industrial6::nominal();
-    let guess = actuated_at::<Industrial6, 12, 6>(0.3);
-    let start = robot.output(&guess);
-    let step = PolynomialStep::new(0.01, 0.2, 6);
-    let direction = SVector::<f64, 6>::from([0.6, 0.5, 0.62, 0.0, 0.0, 0.0]);
-    let at = |t: f64| start + direction * step.at(t)[0];
-    let z: Vec<SVector<f64, 6>> = (0..=500).map(|k| at(k as f64 * H)).collect();
+    let (guess, z, at) = industrial_move(&robot, H, 0.25);
     let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
     let causal = solve_trajectory(robot.clone(), H, 4, x0, 0.0, &z, Options::default());
     assert!(causal.is_err_and(|e| e.step_error().is_some()), "the causal BDF 4 feedforward was expected to diverge");
@@ -81,4 +88,27 @@ fn the_industrial_robot_follows_a_move_it_cannot_follow_causally() {
     let (position, orientation) = (errors.fixed_rows::<3>(0).amax(), errors.fixed_rows::<3>(3).amax());
     println!("closed-loop plant: path error {position:.3e} m, orientation error {orientation:.3e} rad");
     assert!(position < 1e-6 && orientation < 1e-6, "{position:.3e} m, {orientation:.3e} rad");
+}
+
+/// At h = 1 ms BDF 4 turns a decaying internal mode of the 6-axis robot (at
+/// 130 Hz) into a growing one: the solve is refused with the mode named, the
+/// A-stable BDF 2 is the order chosen instead, and the plant follows its torques.
+#[test]
+fn an_order_that_makes_a_decaying_mode_grow_is_refused_and_bdf2_taken() {
+    use flexdae_industrial6::Industrial6;
+    let (robot, h) = (Industrial6::nominal(), 0.001);
+    let (guess, z, at) = industrial_move(&robot, h, 0.25);
+    let options = NoncausalOptions { post_actuation: Some(0.05), ..NoncausalOptions::default() };
+    let refused = solve_noncausal(&robot, h, 4, &z, &guess, &options).unwrap_err();
+    let NoncausalError::Boundary(BoundaryError::Unresolved { order: 4, frequencies_hz, .. }) = &refused else { panic!("{refused}") };
+    println!("{refused}");
+    assert!(frequencies_hz.iter().all(|f| *f > 10.0 && *f < 500.0), "{frequencies_hz:?}");
+    let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
+    let (order, passed_over) = resolved_order(&robot, h, 4, &x0, &z[0]).unwrap();
+    assert_eq!((order, passed_over.as_ref()), (2, Some(&BoundaryError::Unresolved { order: 4, h, frequencies_hz: frequencies_hz.clone() })));
+    let solution = solve_noncausal(&robot, h, order, &z, &guess, &options).unwrap();
+    let errors = closed_loop_errors(&robot, h, solution.t[0], &solution.u, &solution.states, at);
+    let (position, orientation) = (errors.fixed_rows::<3>(0).amax(), errors.fixed_rows::<3>(3).amax());
+    println!("BDF 2 at 1 ms, T_pre {:.4} s: path error {position:.3e} m, orientation error {orientation:.3e} rad", solution.pre_actuation);
+    assert!(position < 1e-5 && orientation < 1e-5, "{position:.3e} m, {orientation:.3e} rad");
 }
