@@ -157,7 +157,7 @@ def main() -> int:
 
     def flexdae_seconds() -> float:
         message = subprocess.run(command, check=True, capture_output=True, text=True).stdout
-        return float(re.search(r"over the window in ([0-9.]+) s", message).group(1))
+        return float(re.search(r"over the window \(last step [^)]*\) in ([0-9.]+) s", message).group(1))
 
     first = flexdae_seconds()
     ours = np.loadtxt(flexdae_csv, delimiter=",", skiprows=1, ndmin=2)

@@ -264,13 +264,14 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     write_solution(request.out, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
     Ok(format!(
-        "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window in {:.3} s, written to {}",
+        "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window (last step {:.1e}) in {:.3} s, written to {}",
         solution.t.len(),
         solution.t[0],
         solution.pre_actuation,
         solution.post_actuation,
         rates.join(", "),
         solution.iterations,
+        solution.last_step,
         seconds,
         request.out.display()
     ))

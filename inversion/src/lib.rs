@@ -68,6 +68,9 @@ pub struct NoncausalSolution<const N: usize, const M: usize> {
     pub unstable_rates: Vec<f64>,
     /// Newton iterations over the whole window.
     pub iterations: usize,
+    /// The largest position change of the last Newton iteration (rad or m):
+    /// where it stopped, at the window's rounding floor.
+    pub last_step: f64,
     /// Largest `|Gamma(q_a) - Z|` over the window.
     pub max_constraint_residual: f64,
 }
@@ -136,8 +139,11 @@ const MOTOR_ITERATIONS: usize = 8;
 const STAGNATION: f64 = 0.3;
 
 /// Largest relative step taken for rounding noise when it stops contracting
-/// with a fresh matrix, and with a kept one (which may only be slow).
-const NOISE_CEILING: f64 = 1e-9;
+/// with a fresh matrix (which holds the exact derivatives, so that only
+/// rounding stops it: 1e-12 on industrial6, up to 5e-9 on a 15-DOF arm with
+/// lightly damped internal modes at BDF 3), and with a kept one (which may
+/// only be slow).
+const NOISE_CEILING: f64 = 1e-8;
 const KEPT_NOISE_CEILING: f64 = 1e-11;
 
 /// The largest Newton matrix of a window built (its banded storage and factors).
@@ -257,8 +263,14 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     let unstable_rates = start.unstable_rates.clone();
     let t0 = 0.0 - n_pre as f64 * h; // not -0.0 without pre-actuation
     let mut horizon = Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0 };
-    let (q, iterations) = solve_positions(&mut horizon, &first, options.max_iterations)?;
-    complete(&horizon, &q, &first, (t0, n_pre as f64 * h, n_post as f64 * h), unstable_rates, iterations)
+    let (q, convergence) = solve_positions(&mut horizon, &first, options.max_iterations)?;
+    complete(&horizon, &q, &first, (t0, n_pre as f64 * h, n_post as f64 * h), unstable_rates, convergence)
+}
+
+/// How the window's Newton iteration ended.
+struct Convergence {
+    iterations: usize,
+    last_step: f64,
 }
 
 /// Newton over the window from the quasi-static guess: the rest state of
@@ -267,7 +279,7 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
     horizon: &mut Horizon<'_, R, N, M>,
     first: &State<N, M>,
     max_iterations: usize,
-) -> Result<(Vec<SVector<f64, N>>, usize), NoncausalError> {
+) -> Result<(Vec<SVector<f64, N>>, Convergence), NoncausalError> {
     // rest states every GUESS_STRIDE samples (and the last), linear in between
     let last = horizon.z.len() - 1;
     let mut q = vec![first.q_a; horizon.z.len()];
@@ -316,7 +328,7 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
         let stagnating = size >= STAGNATION * last_step;
         let ceiling = if fresh { NOISE_CEILING } else { KEPT_NOISE_CEILING };
         if size <= floor || (stagnating && size <= ceiling * scale) {
-            return Ok((q, iteration));
+            return Ok((q, Convergence { iterations: iteration, last_step: size }));
         }
         if stagnating {
             factored = None;
@@ -365,7 +377,7 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
     first: &State<N, M>,
     (t0, pre, post): (f64, f64, f64),
     unstable_rates: Vec<f64>,
-    iterations: usize,
+    Convergence { iterations, last_step }: Convergence,
 ) -> Result<NoncausalSolution<N, M>, NoncausalError> {
     let (robot, h, depth) = (horizon.robot, horizon.h, horizon.history());
     let alpha = &horizon.alpha;
@@ -380,6 +392,7 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
         post_actuation: post,
         unstable_rates,
         iterations,
+        last_step,
         max_constraint_residual: 0.0,
     };
     for n in depth..q.len() {
