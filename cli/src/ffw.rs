@@ -313,7 +313,14 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
             }
             Err(e) => {
                 write_solution(request.out, &t, &u, &states)?;
-                return Err(format!("{}: preview: {e} (the {} samples before it are in {})", request.reference.display(), t.len(), request.out.display()));
+                return Err(format!(
+                    "{}: preview: {e} (the {} samples before it are in {}); the preview solver keeps the internal dynamics \
+                     linearised at the start, and where they change much along the path (an unstable zero moving towards \
+                     the imaginary axis) it can fail: --noncausal solves the whole path",
+                    request.reference.display(),
+                    t.len(),
+                    request.out.display()
+                ));
             }
         }
     }
