@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all check-generated test lint demo demo-industrial bench bench-peer bench-horizon-peer
+.PHONY: help venv generate generate-all check-generated test lint demo demo-industrial bench bench-million bench-peer bench-horizon-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
@@ -14,6 +14,7 @@ help:
 	@echo "make demo-industrial                           a non-minimum-phase 6-axis robot under stable inversion (out/industrial/)"
 	@echo "make test                                      the whole test suite (what CI runs)"
 	@echo "make bench                                     criterion benchmarks of every generated robot"
+	@echo "make bench-million                             one million feedforward steps, each timed (out/million/report.json)"
 	@echo "make bench-peer [SPEC=..] [TOL=..]             flexdae's step beside CasADi's fast_newton in C"
 	@echo "make bench-horizon-peer SPEC=.. REFERENCE=..   flexdae's noncausal solve beside CasADi's newton on the same window"
 
@@ -59,6 +60,12 @@ demo-industrial:
 
 bench:
 	cargo bench -p flexdae-benches
+
+# One million consecutive steps (500 s of the paper's circle, turned 1591
+# times) at BDF 1 and 4: per block of 100 000 steps the step-time median,
+# p99.9 and maximum, the constraint residual, torques and resident memory.
+bench-million:
+	cargo bench -p flexdae-benches --bench million_steps
 
 # flexdae's backward-Euler step beside the same step built with CasADi's
 # fast_newton rootfinder, generated to C and compiled -O3 -march=native, on the
