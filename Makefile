@@ -52,7 +52,7 @@ test: venv
 
 # The main job: the paper's Section IX example (table, out/paper/results.json, CSV, SVG plots).
 demo:
-	cargo run --quiet --release -p flexdae -- demo --experiment experiments/paper.yaml --out out/paper
+	cargo run --release -p flexdae -- demo --experiment experiments/paper.yaml --out out/paper
 
 # A non-minimum-phase 6-axis robot: noncausal and preview stable inversion, causal feedforward, PID alone.
 demo-industrial:

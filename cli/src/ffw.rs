@@ -102,24 +102,47 @@ struct Solve<'a> {
 }
 
 /// The rest state at `z0`: from the given guess, or the first of a few fixed
-/// guesses that converges (the zero configuration is often singular).
-fn rest_state<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, z0: &SVector<f64, M>, guess: &Option<Vec<f64>>) -> Result<State<N, M>, String> {
+/// guesses that converges (the zero configuration is often singular), with a
+/// note naming the branch taken and any others those guesses reach.
+fn rest_state<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, z0: &SVector<f64, M>, guess: &Option<Vec<f64>>) -> Result<(State<N, M>, String), String> {
     if let Some(g) = guess {
         if g.len() != N {
             return Err(format!("--initial-configuration: {} values for {N} arm DOFs", g.len()));
         }
-        return initial_state_at_rest(robot, z0, &SVector::from_column_slice(g)).map_err(|e| format!("initial state: {e}"));
+        let x = initial_state_at_rest(robot, z0, &SVector::from_column_slice(g)).map_err(|e| format!("initial state: {e}"))?;
+        return Ok((x, String::new()));
     }
+    let mut branches: Vec<State<N, M>> = Vec::new();
     let mut last = String::new();
     for value in [0.0, 0.3, -0.3, 0.8, -0.8] {
         let g = SVector::<f64, N>::from_fn(|i, _| if i % 2 == 0 { value } else { -value });
         match initial_state_at_rest(robot, z0, &g) {
-            Ok(x) => return Ok(x),
+            Ok(x) if branches.iter().all(|b| (b.q_a - x.q_a).amax() > SAME_BRANCH) => branches.push(x),
+            Ok(_) => {}
             Err(e) => last = e.to_string(),
         }
     }
-    Err(format!("initial state: {last}; give --initial-configuration near the start"))
+    let Some(first) = branches.first().copied() else {
+        return Err(format!("initial state: {last}; give --initial-configuration near the start"));
+    };
+    let listed = |x: &State<N, M>| format!("[{}]", x.q_a.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", "));
+    let others: Vec<String> = branches[1..].iter().map(listed).collect();
+    let note = if others.is_empty() {
+        format!("rest state at the start (no --initial-configuration): q_a = {}; ", listed(&first))
+    } else {
+        format!(
+            "rest state at the start (no --initial-configuration): q_a = {}, one of {} branches found (the others: {}), \
+             give --initial-configuration to choose; ",
+            listed(&first),
+            branches.len(),
+            others.join(", ")
+        )
+    };
+    Ok((first, note))
 }
+
+/// Rest states closer than this (rad or m, every DOF) are the same branch.
+const SAME_BRANCH: f64 = 1e-6;
 
 impl RobotVisitor for Solve<'_> {
     type Output = Result<String, String>;
@@ -130,56 +153,63 @@ impl RobotVisitor for Solve<'_> {
         if !request.allow_rough {
             check_smoothness(&z, &self.reference.t, request.reference)?;
         }
-        let x0 = rest_state(&robot, &z[0], &request.guess)?;
-        check_decoupling(&robot, &x0, request.reference)?;
-        if request.noncausal.is_some() || request.preview.is_some() {
-            let (order, note) = stable_inversion_order(&robot, request, &x0, &z[0])?;
-            let summary = match (&request.noncausal, request.preview) {
-                (Some(options), _) => noncausal(&robot, request, order, &z, &x0, options),
-                (None, look_ahead) => preview(robot, request, order, &z, &x0, look_ahead.flatten()),
-            };
-            return summary.map(|s| note + &s);
-        }
-        if let Ok(poles) = zero_dynamics(&robot, &x0, &SVector::zeros())
-            && let Some(pole) = poles.first().filter(|p| p.re > 0.0)
-        {
-            return Err(format!(
-                "{}: the robot is not minimum phase at the start (zero-dynamics pole at {:+.1} 1/s, {:.1} Hz), so no causal \
-                 feedforward exists: use --noncausal (the whole path, offline) or --preview (the controller's solver)",
-                request.reference.display(),
-                pole.re,
-                frequency_hz(pole)
-            ));
-        }
-        let mut options = Options { startup: request.startup, ..Options::default() };
-        options.newton.tolerance = request.tolerance;
-        let t0 = self.reference.t[0];
-        let result = solve_trajectory(robot.clone(), request.h, request.order.unwrap_or(1), x0, t0, &z, options);
-        let write = |solution: &Solution<N, M>| {
-            write_solution(request.out, &solution.t, &solution.u, &solution.states)
+        let (x0, branch) = rest_state(&robot, &z[0], &request.guess)?;
+        check_decoupling(&robot, &x0, request.reference).map_err(|e| branch.clone() + &e)?;
+        solve(&robot, request, &self.reference, &z, &x0).map(|s| branch.clone() + &s).map_err(|e| branch + &e)
+    }
+}
+
+/// The feedforward from the rest state `x0`: stable inversion if asked for, else causal.
+fn solve<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, request: &Request<'_>, reference: &Reference, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<String, String> {
+    if request.noncausal.is_some() || request.preview.is_some() {
+        let (order, note) = stable_inversion_order(robot, request, x0, &z[0])?;
+        let summary = match (&request.noncausal, request.preview) {
+            (Some(options), _) => noncausal(robot, request, order, z, x0, options),
+            (None, look_ahead) => preview(robot.clone(), request, order, z, x0, look_ahead.flatten()),
         };
-        match result {
-            Ok(solution) => {
-                write(&solution)?;
-                let iterations: usize = solution.iterations.iter().sum();
-                Ok(format!(
-                    "{} samples, {:.2} Newton iterations per step, written to {}",
-                    solution.t.len(),
-                    iterations as f64 / (solution.t.len() - 1) as f64,
-                    request.out.display()
-                ))
-            }
-            Err(TrajectoryError::Setup(e)) => Err(e.to_string()),
-            Err(TrajectoryError::Step { partial, error }) => {
-                write(&partial)?;
-                Err(format!(
-                    "{}: {error} (the {} samples before it are in {}){}",
-                    request.reference.display(),
-                    partial.t.len(),
-                    request.out.display(),
-                    zero_dynamics_note(&robot, &partial.states, request.h)
-                ))
-            }
+        return summary.map(|s| note + &s);
+    }
+    if let Ok(poles) = zero_dynamics(robot, x0, &SVector::zeros())
+        && let Some(pole) = poles.first().filter(|p| p.re > 0.0)
+    {
+        return Err(format!(
+            "{}: the robot is not minimum phase at the start (zero-dynamics pole at {:+.1} 1/s, {:.1} Hz), so no causal \
+             feedforward exists: use --noncausal (the whole path, offline) or --preview (the controller's solver)",
+            request.reference.display(),
+            pole.re,
+            frequency_hz(pole)
+        ));
+    }
+    causal(robot, request, reference.t[0], z, x0)
+}
+
+/// The causal feedforward, step by step from `t0`.
+fn causal<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, request: &Request<'_>, t0: f64, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<String, String> {
+    let mut options = Options { startup: request.startup, ..Options::default() };
+    options.newton.tolerance = request.tolerance;
+    let result = solve_trajectory(robot.clone(), request.h, request.order.unwrap_or(1), *x0, t0, z, options);
+    let write = |solution: &Solution<N, M>| write_solution(request.out, &solution.t, &solution.u, &solution.states);
+    match result {
+        Ok(solution) => {
+            write(&solution)?;
+            let iterations: usize = solution.iterations.iter().sum();
+            Ok(format!(
+                "{} samples, {:.2} Newton iterations per step, written to {}",
+                solution.t.len(),
+                iterations as f64 / (solution.t.len() - 1) as f64,
+                request.out.display()
+            ))
+        }
+        Err(TrajectoryError::Setup(e)) => Err(e.to_string()),
+        Err(TrajectoryError::Step { partial, error }) => {
+            write(&partial)?;
+            Err(format!(
+                "{}: {error} (the {} samples before it are in {}){}",
+                request.reference.display(),
+                partial.t.len(),
+                request.out.display(),
+                zero_dynamics_note(robot, &partial.states, request.h)
+            ))
         }
     }
 }

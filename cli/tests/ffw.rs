@@ -233,3 +233,19 @@ fn an_order_that_makes_internal_modes_grow_is_passed_over() {
     let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert!(rows.iter().flatten().all(|v| v.is_finite()));
 }
+
+/// Without `--initial-configuration` the rest-state branch taken is named,
+/// with the others the fixed guesses reach; with it, nothing is added.
+#[test]
+fn the_rest_state_branch_taken_is_named() {
+    let dir = scratch("branch");
+    std::fs::write(dir.join("z.csv"), reference(0.001, 50, false)).unwrap();
+    let (output, _) = ffw_of("planar5dof.yaml", &dir, "0.001", &[]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let message = String::from_utf8_lossy(&output.stdout);
+    assert!(message.starts_with("rest state at the start (no --initial-configuration): q_a = ["), "{message}");
+    assert!(message.contains("branches found (the others: [") && message.contains("give --initial-configuration to choose"), "{message}");
+    let (output, _) = ffw(&dir, &reference(0.001, 50, false), "0.001", &[]);
+    let message = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success() && !message.contains("rest state"), "{message}");
+}
