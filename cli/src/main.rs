@@ -4,6 +4,7 @@
 //! model whose structure matches the spec, with the spec's parameter values, at
 //! the given states and prints the results as JSON.
 
+mod analyze;
 mod bench;
 mod demo;
 mod demo_industrial;
@@ -132,6 +133,23 @@ enum Command {
         #[arg(long, default_value = "out/industrial")]
         out: PathBuf,
     },
+    /// The model linearised at a rest configuration: modes (motors free and
+    /// locked), transmission zeros of u -> Z, minimum-phase verdict, decoupling matrix.
+    Analyze {
+        /// Robot spec (YAML).
+        #[arg(long)]
+        spec: PathBuf,
+        /// The actuated arm DOFs' angles (comma separated, in the order of the motors);
+        /// every other DOF takes its static deflection, gravity included.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
+        configuration: Vec<f64>,
+        /// Folder for the Bode magnitude plots (bode_motor.svg, bode_tool.svg).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// JSON on stdout instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run the paper's simulation example: table, results.json, CSV signals and plots.
     Demo {
         /// Experiment file (YAML).
@@ -153,6 +171,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
+        Command::Analyze { spec, configuration, out, json } => analyze::run(&analyze::Request { spec: &spec, configuration: &configuration, out: out.as_deref(), json }),
         Command::Demo { experiment, out } => demo::run_demo(&experiment, &out),
         Command::DemoIndustrial { experiment, out } => demo_industrial::run(&experiment, &out),
         Command::Bench { spec, h, order, steps, repeats, export, tolerance } => {

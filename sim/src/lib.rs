@@ -9,6 +9,7 @@ pub mod batch;
 pub mod experiment;
 pub mod hold;
 pub mod inversion_experiment;
+pub mod linearised;
 pub mod path;
 pub mod pid;
 pub mod plant;
