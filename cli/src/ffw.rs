@@ -6,6 +6,7 @@ use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
 use flexdae_sim::smoothness::rough_samples;
+use flexdae_spec::MotorLimits;
 use flexdae_solver::{Options, Solution, Startup, TrajectoryError, initial_state_at_rest, solve_trajectory};
 use nalgebra::SVector;
 use std::fmt::Write as _;
@@ -72,12 +73,41 @@ fn solution_csv<const N: usize, const M: usize>(t: &[f64], u: &[SVector<f64, M>]
     s
 }
 
-/// Write the output CSV; the error names the file.
-fn write_solution<const N: usize, const M: usize>(out: &Path, t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> Result<(), String> {
-    std::fs::write(out, solution_csv(t, u, states)).map_err(|e| format!("{}: {e}", out.display()))
+/// Write the output CSV (the error names the file), and say where the
+/// feedforward exceeds the spec's motor limits.
+fn write_solution<const N: usize, const M: usize>(request: &Request<'_>, t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> Result<String, String> {
+    std::fs::write(request.out, solution_csv(t, u, states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
+    Ok(limit_warnings(&request.limits, t, u, states))
+}
+
+/// One warning line per motor and limit exceeded: how many samples, from
+/// when to when, and the worst value.
+fn limit_warnings<const N: usize, const M: usize>(limits: &[MotorLimits], t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> String {
+    let mut text = String::new();
+    for (j, limit) in limits.iter().enumerate().take(M) {
+        let checks = [("torque", "N m", limit.torque, u.iter().map(|u| u[j]).collect::<Vec<_>>()), ("speed", "rad/s", limit.speed, states.iter().map(|x| x.v_m[j]).collect())];
+        for (what, unit, bound, values) in checks {
+            let Some(bound) = bound else { continue };
+            let over: Vec<usize> = (0..values.len()).filter(|&k| values[k].abs() > bound).collect();
+            let (Some(&first), Some(&last)) = (over.first(), over.last()) else { continue };
+            let worst = over.iter().copied().fold(first, |w, k| if values[k].abs() > values[w].abs() { k } else { w });
+            let _ = write!(
+                text,
+                "\nwarning: motor {} {what} exceeds its limit of {bound} {unit} at {} samples from t = {:.6} s to {:.6} s (worst {:.4e} {unit} at t = {:.6} s)",
+                j + 1,
+                over.len(),
+                t[first],
+                t[last],
+                values[worst],
+                t[worst]
+            );
+        }
+    }
+    text
 }
 
 /// What `flexdae ffw` was asked.
+#[derive(Clone)]
 pub struct Request<'a> {
     pub spec: &'a Path,
     pub reference: &'a Path,
@@ -94,6 +124,8 @@ pub struct Request<'a> {
     pub preview: Option<Option<f64>>,
     /// Solve a reference that [`rough_samples`] finds rough.
     pub allow_rough: bool,
+    /// Each motor's limits, from the spec ([`run`] fills them in).
+    pub limits: Vec<MotorLimits>,
 }
 
 struct Solve<'a> {
@@ -188,13 +220,13 @@ fn causal<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, request: &R
     let mut options = Options { startup: request.startup, ..Options::default() };
     options.newton.tolerance = request.tolerance;
     let result = solve_trajectory(robot.clone(), request.h, request.order.unwrap_or(1), *x0, t0, z, options);
-    let write = |solution: &Solution<N, M>| write_solution(request.out, &solution.t, &solution.u, &solution.states);
+    let write = |solution: &Solution<N, M>| write_solution(request, &solution.t, &solution.u, &solution.states);
     match result {
         Ok(solution) => {
-            write(&solution)?;
+            let warnings = write(&solution)?;
             let iterations: usize = solution.iterations.iter().sum();
             Ok(format!(
-                "{} samples, {:.2} Newton iterations per step, written to {}",
+                "{} samples, {:.2} Newton iterations per step, written to {}{warnings}",
                 solution.t.len(),
                 iterations as f64 / (solution.t.len() - 1) as f64,
                 request.out.display()
@@ -291,10 +323,10 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     let started = std::time::Instant::now();
     let solution = solve_noncausal(robot, request.h, order, z, &x0.q_a, options).map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
     let seconds = started.elapsed().as_secs_f64();
-    write_solution(request.out, &solution.t, &solution.u, &solution.states)?;
+    let warnings = write_solution(request, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
     Ok(format!(
-        "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window (last step {:.1e}) in {:.3} s, written to {}",
+        "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window (last step {:.1e}) in {:.3} s, written to {}{warnings}",
         solution.t.len(),
         solution.t[0],
         solution.pre_actuation,
@@ -342,7 +374,7 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
                 states.push(sample.state);
             }
             Err(e) => {
-                write_solution(request.out, &t, &u, &states)?;
+                write_solution(request, &t, &u, &states)?;
                 return Err(format!(
                     "{}: preview: {e} (the {} samples before it are in {}); the preview solver keeps the internal dynamics \
                      linearised at the start, and where they change much along the path (an unstable zero moving towards \
@@ -354,11 +386,11 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
             }
         }
     }
-    write_solution(request.out, &t, &u, &states)?;
+    let warnings = write_solution(request, &t, &u, &states)?;
     times.sort_by(f64::total_cmp);
     let quantile = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize] * 1e6;
     Ok(format!(
-        "{} samples from t = {t0:.4} s (preview {p} samples, {:.4} s), step time median {:.1} us, p99 {:.1} us, max {:.1} us, written to {}",
+        "{} samples from t = {t0:.4} s (preview {p} samples, {:.4} s), step time median {:.1} us, p99 {:.1} us, max {:.1} us, written to {}{warnings}",
         t.len(),
         p as f64 * h,
         quantile(0.5),
@@ -403,5 +435,6 @@ pub fn run(request: &Request<'_>) -> Result<String, String> {
         return Err(format!("--tolerance must be a number >= 0 (got {})", request.tolerance));
     }
     let reference = read_reference(request.reference, robot.info, request.h)?;
+    let request = &Request { limits: robot.spec.motor_limits(), ..request.clone() };
     robot.visit(Solve { request, reference })
 }

@@ -208,6 +208,7 @@ fn main() -> ExitCode {
             guess: initial_configuration,
             out: &out,
             tolerance,
+            limits: Vec::new(),
         }),
     };
     match result {

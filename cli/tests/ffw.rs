@@ -249,3 +249,30 @@ fn the_rest_state_branch_taken_is_named() {
     let message = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success() && !message.contains("rest state"), "{message}");
 }
+
+/// A spec's motor limits: the feedforward is written and every limit it
+/// exceeds is named with its samples, times and worst value.
+#[test]
+fn exceeded_motor_limits_are_reported() {
+    let dir = scratch("limits");
+    let spec = std::fs::read_to_string(repo().join("robot-specs/planar5dof.yaml")).unwrap();
+    let limited = spec.replace("motor: {inertia: 100.0}", "motor: {inertia: 100.0, torque_limit: 2000.0, speed_limit: 0.5}");
+    assert_eq!(limited.matches("torque_limit").count(), 2);
+    std::fs::write(dir.join("limited.yaml"), limited).unwrap();
+    std::fs::write(dir.join("z.csv"), reference(0.001, 300, false)).unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_flexdae"))
+        .args(["ffw", "--spec"])
+        .arg(dir.join("limited.yaml"))
+        .arg("--reference")
+        .arg(dir.join("z.csv"))
+        .args(["--h", "0.001", "--initial-configuration", "0,0.3,0", "--out"])
+        .arg(dir.join("out.csv"))
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let message = String::from_utf8_lossy(&output.stdout);
+    // this move peaks at 1585 N m and 0.654 rad/s on motor 2, 880 N m and 0.234 rad/s on motor 1
+    assert_eq!(message.matches("warning:").count(), 1, "{message}");
+    assert!(message.contains("warning: motor 2 speed exceeds its limit of 0.5 rad/s at "), "{message}");
+    assert!(message.contains("(worst 6.5421e-1 rad/s at t = 0.086000 s)"), "{message}");
+}

@@ -48,6 +48,11 @@ class Spring:
     coefficients: tuple[tuple[str, float], ...]  # parameter suffix -> value
 
 
+# Optional keys of a motor: the arm-side torque (N m) and speed (rad/s) the
+# feedforward is checked against (runtime only; not model parameters).
+MOTOR_LIMITS = ("torque_limit", "speed_limit")
+
+
 @dataclass(frozen=True)
 class Dof:
     """One degree of freedom of a joint."""
@@ -281,11 +286,15 @@ def _check_dof(ck: _Checker, node, where: str, body: str) -> Dof | None:
         if "motor" not in node:
             ck.fail(f"{where}.motor", "missing field (an actuated DOF needs motor: {inertia: ...})")
         else:
-            motor = ck.mapping(node["motor"], f"{where}.motor", ("inertia",), ())
+            motor = ck.mapping(node["motor"], f"{where}.motor", ("inertia",), MOTOR_LIMITS)
             if motor is not None and "inertia" in motor:
                 motor_inertia = ck.number(
                     motor["inertia"], f"{where}.motor.inertia", minimum=0.0, strict=True
                 )
+            # the limits do not enter the model: checked here, read by the feedforward
+            for key in MOTOR_LIMITS:
+                if motor is not None and key in motor:
+                    ck.number(motor[key], f"{where}.motor.{key}", minimum=0.0, strict=True)
     elif kind == "elastic" and "motor" in node:
         ck.fail(f"{where}.motor", "only an actuated DOF has a motor")
     if None in (axis, kind, spring, damping) or (kind == "actuated" and motor_inertia is None):

@@ -90,3 +90,15 @@ def test_failing_spec_writes_no_ir(tmp_path):
     out = tmp_path / "ir.json"
     assert main([str(INVALID[0]), "--ir", str(out)]) == 2
     assert not out.exists()
+
+
+def test_motor_limits_are_checked_but_are_not_model_parameters(tmp_path):
+    limited = tmp_path / "limited.yaml"
+    text = PLANAR.read_text().replace(
+        "motor: {inertia: 100.0}", "motor: {inertia: 100.0, torque_limit: 2000.0, speed_limit: 0.5}"
+    )
+    assert text.count("torque_limit") == 2
+    limited.write_text(text)
+    plain, with_limits = spec.load(PLANAR), spec.load(limited)
+    assert with_limits.parameters() == plain.parameters()
+    assert with_limits.structure() == plain.structure()

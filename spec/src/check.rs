@@ -1,6 +1,6 @@
 //! The validating walk over the YAML tree. Messages match the Python stage's.
 
-use crate::{AXES, Body, Dof, DofKind, INERTIA_KEYS, OUTPUT_NAMES, RobotSpec, SpecError, Spring};
+use crate::{AXES, Body, Dof, DofKind, INERTIA_KEYS, MotorLimits, OUTPUT_NAMES, RobotSpec, SpecError, Spring};
 use nalgebra::Matrix3;
 use yaml_rust2::Yaml;
 
@@ -190,23 +190,25 @@ impl Checker {
         });
         let spring = get(&map, "stiffness").and_then(|v| self.spring(v, &format!("{path}.stiffness")));
         let damping = get(&map, "damping").and_then(|v| self.number(v, &format!("{path}.damping"), Some((0.0, false))));
-        let mut motor_inertia = None;
+        let (mut motor_inertia, mut motor_limits) = (None, MotorLimits::default());
         match (kind, get(&map, "motor")) {
             (Some(DofKind::Actuated), None) => {
                 self.fail(&format!("{path}.motor"), "missing field (an actuated DOF needs motor: {inertia: ...})")
             }
             (Some(DofKind::Actuated), Some(motor)) => {
                 let where_ = format!("{path}.motor");
-                if let Some(m) = self.mapping(motor, &where_, &["inertia"], &[]) {
+                if let Some(m) = self.mapping(motor, &where_, &["inertia"], &["torque_limit", "speed_limit"]) {
                     motor_inertia = get(&m, "inertia")
                         .and_then(|v| self.number(v, &format!("{where_}.inertia"), Some((0.0, true))));
+                    let mut limit = |key: &str| get(&m, key).and_then(|v| self.number(v, &format!("{where_}.{key}"), Some((0.0, true))));
+                    motor_limits = MotorLimits { torque: limit("torque_limit"), speed: limit("speed_limit") };
                 }
                 motor_inertia?;
             }
             (Some(DofKind::Elastic), Some(_)) => self.fail(&format!("{path}.motor"), "only an actuated DOF has a motor"),
             _ => {}
         }
-        Some(Dof { axis: axis?, kind: kind?, spring: spring?, damping: damping?, motor_inertia })
+        Some(Dof { axis: axis?, kind: kind?, spring: spring?, damping: damping?, motor_inertia, motor_limits })
     }
 
     fn body(&mut self, node: &Yaml, path: &str) -> Option<Body> {

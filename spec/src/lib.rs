@@ -105,6 +105,18 @@ pub struct Dof {
     pub damping: f64,
     /// Motor inertia (arm side), for an actuated DOF.
     pub motor_inertia: Option<f64>,
+    /// What the motor of an actuated DOF may take (not model parameters).
+    pub motor_limits: MotorLimits,
+}
+
+/// A motor's limits, arm side, each optional: the feedforward is checked
+/// against them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MotorLimits {
+    /// Largest torque magnitude, N m.
+    pub torque: Option<f64>,
+    /// Largest speed magnitude, rad/s (m/s for a translation).
+    pub speed: Option<f64>,
 }
 
 /// A rigid body and the joint to its predecessor.
@@ -157,6 +169,11 @@ impl RobotSpec {
     /// Number of motors `M`.
     pub fn n_motors(&self) -> usize {
         self.dofs().filter(|(_, d)| d.kind == DofKind::Actuated).count()
+    }
+
+    /// Each motor's limits, in motor (chain) order.
+    pub fn motor_limits(&self) -> Vec<MotorLimits> {
+        self.dofs().filter(|(_, d)| d.kind == DofKind::Actuated).map(|(_, d)| d.motor_limits).collect()
     }
 
     /// Runtime parameters in canonical order with the spec's values.
