@@ -425,5 +425,7 @@ def load(path: str | Path, display: str | None = None) -> RobotSpec:
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "YAML"
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
         raise SpecError(source, [f"{where}: invalid YAML: {problem}"]) from None
+    except RecursionError:
+        raise SpecError(source, ["YAML: invalid YAML: recursion limit exceeded (nested too deeply)"]) from None
     spec = validate(data, source)
     return RobotSpec(**{**spec.__dict__, "source_sha256": hashlib.sha256(raw).hexdigest()})
