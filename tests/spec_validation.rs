@@ -103,3 +103,24 @@ fn several_problems_are_all_reported() {
         ]
     );
 }
+
+/// Anchors and aliases as a spec would use them load as if written out; an
+/// alias blow-up (each level ten aliases of the last) is refused at once,
+/// before the loader would copy its 10^9 nodes.
+#[test]
+fn aliases_load_within_reason_and_a_blow_up_is_refused() {
+    let planar = fs::read_to_string(repo().join("robot-specs/planar5dof.yaml")).unwrap();
+    let written = flexdae_spec::parse(&planar, "planar5dof.yaml").unwrap();
+    let com = "com: [0.5, 0.0, 0.0]";
+    assert_eq!(planar.matches(com).count(), 2, "the two arm bodies");
+    let aliased = planar.replacen(com, "com: &arm_com [0.5, 0.0, 0.0]", 1).replacen(com, "com: *arm_com", 1);
+    assert_eq!(flexdae_spec::parse(&aliased, "aliased.yaml").unwrap().parameters(), written.parameters());
+    let mut bomb = planar.clone() + "extra: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+    for level in 1..=9 {
+        bomb += &format!("x{level}: &a{level} [{}]\n", vec![format!("*a{}", level - 1); 10].join(", "));
+    }
+    let started = std::time::Instant::now();
+    let err = flexdae_spec::parse(&bomb, "bomb.yaml").unwrap_err();
+    assert_eq!(err.problems, [format!("YAML: its aliases expand to more than {} nodes (a spec has a few hundred)", flexdae_spec::MAX_EXPANDED_NODES)]);
+    assert!(started.elapsed().as_secs_f64() < 5.0, "the refusal took {:?}", started.elapsed());
+}

@@ -145,8 +145,19 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
 pub fn run_demo(experiment_path: &Path, out: &Path) -> Result<String, String> {
     let experiment = Experiment::load(experiment_path)?;
     let base = experiment_path.parent().unwrap_or(Path::new("."));
-    let robot = resolve(&base.join(&experiment.robot))?;
-    let fj = resolve(&base.join(&experiment.flexible_joint_robot))?;
+    let robot = resolve(&base.join(&experiment.robot)).map_err(in_field(experiment_path, "robot"))?;
+    let fj = resolve(&base.join(&experiment.flexible_joint_robot)).map_err(in_field(experiment_path, "flexible_joint_robot"))?;
     let demo = Demo { experiment: &experiment, out, fj: &fj };
-    robot.visit(&demo)
+    robot.visit(&demo).map_err(|e| naming_the_file(experiment_path, e))
+}
+
+/// An error of the file an experiment's `field` names, under the experiment file's name.
+pub fn in_field<'a>(experiment_path: &'a Path, field: &'static str) -> impl Fn(String) -> String + 'a {
+    move |e| format!("{}: {field}: {e}", experiment_path.display())
+}
+
+/// An error of a run, starting with the experiment file unless it names a file already.
+pub fn naming_the_file(experiment_path: &Path, error: String) -> String {
+    let file = experiment_path.display().to_string();
+    if error.starts_with(&file) { error } else { format!("{file}: {error}") }
 }

@@ -127,7 +127,7 @@ fn plots<const M: usize>(out: &Path, path: &CirclePath, cases: &[InversionCase],
 /// Run `flexdae demo-industrial`; the table on success.
 pub fn run(experiment_path: &Path, out: &Path) -> Result<String, String> {
     let experiment = InversionExperiment::load(experiment_path)?;
-    let robot = resolve(&experiment.robot)?;
-    let flexible_joint = experiment.flexible_joint_robot.as_deref().map(resolve).transpose()?;
-    robot.visit(&Demo { experiment: &experiment, out, flexible_joint: flexible_joint.as_ref() })
+    let robot = resolve(&experiment.robot).map_err(crate::demo::in_field(experiment_path, "robot"))?;
+    let flexible_joint = experiment.flexible_joint_robot.as_deref().map(resolve).transpose().map_err(crate::demo::in_field(experiment_path, "flexible_joint_robot"))?;
+    robot.visit(&Demo { experiment: &experiment, out, flexible_joint: flexible_joint.as_ref() }).map_err(|e| crate::demo::naming_the_file(experiment_path, e))
 }

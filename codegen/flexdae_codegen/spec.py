@@ -406,11 +406,21 @@ def validate(data, source: str = "<spec>") -> RobotSpec:
     )
 
 
+# The largest spec file read (the Rust loader's MAX_SPEC_BYTES).
+MAX_SPEC_BYTES = 1 << 20
+
+
 def load(path: str | Path, display: str | None = None) -> RobotSpec:
     """Read and validate a spec file.  ``display`` is the name used in messages."""
     path = Path(path)
     source = display or str(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_SPEC_BYTES:
+            raise SpecError(
+                source,
+                [f"file of {size} bytes: a spec is a few kB, and more than {MAX_SPEC_BYTES} is refused unread"],
+            )
         raw = path.read_bytes()
     except OSError as e:
         raise SpecError(source, [f"cannot read file: {e.strerror}"]) from None

@@ -102,3 +102,11 @@ def test_motor_limits_are_checked_but_are_not_model_parameters(tmp_path):
     plain, with_limits = spec.load(PLANAR), spec.load(limited)
     assert with_limits.parameters() == plain.parameters()
     assert with_limits.structure() == plain.structure()
+
+
+def test_a_spec_file_of_megabytes_is_refused_unread(tmp_path):
+    big = tmp_path / "big.yaml"
+    big.write_text("# padding\n" * (spec.MAX_SPEC_BYTES // 10 + 1))
+    with pytest.raises(spec.SpecError) as info:
+        spec.load(big)
+    assert "a spec is a few kB, and more than 1048576 is refused unread" in str(info.value)

@@ -100,10 +100,23 @@ pub struct PaperFigure {
     pub max_path_error_mm: f64,
 }
 
+/// The largest experiment file read (one is a few kB).
+pub const MAX_EXPERIMENT_BYTES: u64 = 1 << 20;
+
+/// The text of an experiment file, refused unread above [`MAX_EXPERIMENT_BYTES`];
+/// the error names the file.
+pub fn read_experiment(path: &Path) -> Result<String, String> {
+    let size = std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?.len();
+    if size > MAX_EXPERIMENT_BYTES {
+        return Err(format!("{}: {size} bytes; an experiment file is a few kB, and more than {MAX_EXPERIMENT_BYTES} is refused unread", path.display()));
+    }
+    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 impl Experiment {
     /// Read an experiment file; the error names the file and the field.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = read_experiment(path)?;
         let experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         experiment.check().map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(experiment)

@@ -58,7 +58,7 @@ pub struct InversionExperiment {
 impl InversionExperiment {
     /// Read an experiment file; the error names the file and the field.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = crate::experiment::read_experiment(path)?;
         let mut experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         let base = path.parent().unwrap_or(Path::new("."));
         experiment.robot = base.join(&experiment.robot);

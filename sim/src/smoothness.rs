@@ -22,6 +22,10 @@ pub struct RoughSample {
 /// How many times the typical fourth difference counts as rough.
 pub const ROUGHNESS_FACTOR: f64 = 1e3;
 
+/// Largest fourth differences left out of "typical" whatever the length:
+/// the five a glitch spreads over, twice.
+const IGNORED_LARGEST: usize = 10;
+
 /// The rough samples of `z` (every output, centred fourth differences),
 /// worst first.
 pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>]) -> Vec<RoughSample> {
@@ -36,7 +40,10 @@ pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>]) -> Vec<RoughSample> 
         let d4: Vec<f64> = z.windows(5).map(|w| (w[0][output] - 4.0 * w[1][output] + 6.0 * w[2][output] - 4.0 * w[3][output] + w[4][output]).abs()).collect();
         let mut sorted = d4.clone();
         sorted.sort_by(f64::total_cmp);
-        let typical = sorted[(sorted.len() - 1) * 95 / 100].max(floor);
+        // the 95th percentile, at least IGNORED_LARGEST below the top (a short
+        // path would otherwise take a glitch's own footprint for typical)
+        let skip = (sorted.len() / 20).max(IGNORED_LARGEST);
+        let typical = sorted[(sorted.len() - 1).saturating_sub(skip)].max(floor);
         for (k, value) in d4.iter().enumerate() {
             if *value > ROUGHNESS_FACTOR * typical {
                 rough.push(RoughSample { index: k + 2, output, fourth_difference: *value, typical });
@@ -72,6 +79,13 @@ mod tests {
             let rough = rough_samples(&glitched);
             assert!(rough.first().is_some_and(|r| r.index == at && r.output == 0), "{size}: {:?}", rough.first());
         }
+    }
+
+    #[test]
+    fn a_glitch_in_a_short_reference_at_rest_is_rough() {
+        let mut z = vec![Vector2::new(2.2, 0.3); 50];
+        z[20].x += 1e-3;
+        assert!(rough_samples(&z).first().is_some_and(|r| r.index == 20), "{:?}", rough_samples(&z).first());
     }
 
     #[test]

@@ -233,8 +233,59 @@ impl RobotSpec {
     }
 }
 
+/// The largest spec file read.
+pub const MAX_SPEC_BYTES: u64 = 1 << 20;
+
+/// Most YAML nodes a spec may expand to through its aliases (a 15-DOF arm's
+/// spec has about 300): beyond, aliases of aliases are a blow-up, not a robot.
+pub const MAX_EXPANDED_NODES: usize = 100_000;
+
+/// Counts the nodes a YAML text expands to, aliases included, without
+/// building them.
+#[derive(Default)]
+struct NodeCount {
+    total: usize,
+    /// Anchor and count at the start of each open collection.
+    open: Vec<(usize, usize)>,
+    /// Expanded size of each anchored node.
+    sizes: std::collections::HashMap<usize, usize>,
+}
+
+impl yaml_rust2::parser::EventReceiver for NodeCount {
+    fn on_event(&mut self, event: yaml_rust2::Event) {
+        use yaml_rust2::Event;
+        match event {
+            Event::Scalar(_, _, anchor, _) => {
+                self.total = self.total.saturating_add(1);
+                if anchor > 0 {
+                    self.sizes.insert(anchor, 1);
+                }
+            }
+            Event::Alias(anchor) => self.total = self.total.saturating_add(self.sizes.get(&anchor).copied().unwrap_or(1)),
+            Event::SequenceStart(anchor, _) | Event::MappingStart(anchor, _) => {
+                self.total = self.total.saturating_add(1);
+                self.open.push((anchor, self.total));
+            }
+            Event::SequenceEnd | Event::MappingEnd => {
+                if let Some((anchor, start)) = self.open.pop().filter(|(anchor, _)| *anchor > 0) {
+                    self.sizes.insert(anchor, self.total - start + 1);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
 /// Parse and validate spec text; `source` names it in messages.
 pub fn parse(text: &str, source: &str) -> Result<RobotSpec, SpecError> {
+    // the loader copies every alias: count first (a scan error is the loader's to report)
+    let mut count = NodeCount::default();
+    if yaml_rust2::parser::Parser::new_from_str(text).load(&mut count, true).is_ok() && count.total > MAX_EXPANDED_NODES {
+        return Err(SpecError {
+            source: source.to_owned(),
+            problems: vec![format!("YAML: its aliases expand to more than {MAX_EXPANDED_NODES} nodes (a spec has a few hundred)")],
+        });
+    }
     let docs = yaml_rust2::YamlLoader::load_from_str(text).map_err(|e| SpecError {
         source: source.to_owned(),
         problems: vec![format!(
@@ -254,6 +305,10 @@ pub fn parse(text: &str, source: &str) -> Result<RobotSpec, SpecError> {
 /// Read, parse and validate a spec file.
 pub fn load(path: &Path) -> Result<RobotSpec, SpecError> {
     let source = path.display().to_string();
+    let size = std::fs::metadata(path).map_or(0, |m| m.len());
+    if size > MAX_SPEC_BYTES {
+        return Err(SpecError { source, problems: vec![format!("file of {size} bytes: a spec is a few kB, and more than {MAX_SPEC_BYTES} is refused unread")] });
+    }
     let text = std::fs::read_to_string(path).map_err(|e| SpecError {
         source: source.clone(),
         problems: vec![format!("cannot read file: {e}")],
