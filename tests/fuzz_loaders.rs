@@ -1,0 +1,127 @@
+//! Property tests of the Rust loaders on malformed input (cargo-fuzz needs a
+//! nightly toolchain; these run on stable, a bounded number of cases in the
+//! test run): every robot spec and experiment file of the repository, cut,
+//! spliced, duplicated and sprinkled with YAML's punctuation. The loaders
+//! must answer each with a value or an error whose every problem names
+//! something, never a panic, and quickly. A failing case is kept by proptest
+//! in `proptest-regressions/` and replayed first from then on. More cases:
+//! `PROPTEST_CASES=100000 cargo test -p flexdae-tests --test fuzz_loaders`.
+
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn texts(dir: &str) -> Vec<String> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(repo().join(dir)).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "yaml")).collect();
+    files.sort();
+    files.iter().map(|p| std::fs::read_to_string(p).unwrap()).collect()
+}
+
+/// One edit of a text, at a fraction of its length.
+#[derive(Debug, Clone)]
+enum Edit {
+    Delete { at: f64, len: usize },
+    Insert { at: f64, what: String },
+    DuplicateLine { at: f64 },
+    SwapLines { a: f64, b: f64 },
+    Truncate { at: f64 },
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    let piece = prop::sample::select(vec!["[", "]", "{", "}", ":", ": ", "- ", "&a ", "*a", "'", "\"", "#", "\n", "\t", "  ", ",", "-1e308", ".nan", "~", "!!str ", "\u{ff}", "0x", "1e999", "---\n"]);
+    prop_oneof![
+        (0.0..1.0f64, 1usize..40).prop_map(|(at, len)| Edit::Delete { at, len }),
+        (0.0..1.0f64, prop::collection::vec(piece, 1..4)).prop_map(|(at, p)| Edit::Insert { at, what: p.concat() }),
+        (0.0..1.0f64).prop_map(|at| Edit::DuplicateLine { at }),
+        (0.0..1.0f64, 0.0..1.0f64).prop_map(|(a, b)| Edit::SwapLines { a, b }),
+        (0.0..1.0f64).prop_map(|at| Edit::Truncate { at }),
+    ]
+}
+
+/// The line at fraction `at` of `n`, if there is one.
+fn pick(n: usize, at: f64) -> Option<usize> {
+    (n > 0).then(|| ((n as f64 * at) as usize).min(n - 1))
+}
+
+fn apply(text: &str, edits: &[Edit]) -> String {
+    let mut s = text.to_owned();
+    let index = |s: &str, at: f64| {
+        let mut i = ((s.len() as f64) * at) as usize;
+        while !s.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    };
+    for e in edits {
+        match e {
+            Edit::Delete { at, len } => {
+                let start = index(&s, *at);
+                let mut end = (start + len).min(s.len());
+                while !s.is_char_boundary(end) {
+                    end -= 1;
+                }
+                s.replace_range(start..end, "");
+            }
+            Edit::Insert { at, what } => s.insert_str(index(&s, *at), what),
+            Edit::DuplicateLine { at } => {
+                let mut lines: Vec<&str> = s.lines().collect();
+                if let Some(k) = pick(lines.len(), *at) {
+                    lines.insert(k, lines[k]);
+                    s = lines.join("\n");
+                }
+            }
+            Edit::SwapLines { a, b } => {
+                let mut lines: Vec<&str> = s.lines().collect();
+                if let (Some(i), Some(j)) = (pick(lines.len(), *a), pick(lines.len(), *b)) {
+                    lines.swap(i, j);
+                    s = lines.join("\n");
+                }
+            }
+            Edit::Truncate { at } => {
+                let i = index(&s, *at);
+                s.truncate(i);
+            }
+        }
+    }
+    s
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(512), ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_mangled_spec_is_parsed_or_refused_without_panic(which in 0usize..16, edits in prop::collection::vec(edit(), 1..8)) {
+        let specs = texts("robot-specs");
+        let text = apply(&specs[which % specs.len()], &edits);
+        let started = Instant::now();
+        match flexdae_spec::parse(&text, "mangled.yaml") {
+            Ok(spec) => prop_assert!(!spec.bodies.is_empty()),
+            Err(e) => prop_assert!(!e.problems.is_empty() && e.problems.iter().all(|p| !p.trim().is_empty()), "{e:?}"),
+        }
+        prop_assert!(started.elapsed() < Duration::from_secs(2), "took {:?}", started.elapsed());
+    }
+
+    #[test]
+    fn a_mangled_experiment_file_is_read_or_refused_without_panic(which in 0usize..4, edits in prop::collection::vec(edit(), 1..8)) {
+        // the robot paths made absolute, so that the mangled file can live anywhere
+        let robots = format!("{}/", repo().join("robot-specs").display());
+        let experiments: Vec<String> = texts("experiments").iter().map(|t| t.replace("../robot-specs/", &robots)).collect();
+        let text = apply(&experiments[which % experiments.len()], &edits);
+        let path = std::env::temp_dir().join(format!("flexdae-fuzz-{}.yaml", std::process::id()));
+        std::fs::write(&path, &text).unwrap();
+        let started = Instant::now();
+        let paper = flexdae_sim::experiment::Experiment::load(&path).map(|_| ());
+        let industrial = flexdae_sim::inversion_experiment::InversionExperiment::load(&path).map(|_| ());
+        std::fs::remove_file(&path).unwrap();
+        for result in [paper, industrial] {
+            if let Err(e) = result {
+                prop_assert!(e.starts_with(&path.display().to_string()), "{e}");
+            }
+        }
+        prop_assert!(started.elapsed() < Duration::from_secs(2), "took {:?}", started.elapsed());
+    }
+}
