@@ -110,6 +110,10 @@ class Derivation:
 def spring_torque(p: Parameters, prefix: str, law: str, deflection: ca.SX) -> ca.SX:
     if law == "linear":
         return p[f"{prefix}.stiffness"] * deflection
+    if law == "soft_stiff":
+        low, high = p[f"{prefix}.stiffness.low"], p[f"{prefix}.stiffness.high"]
+        w = p[f"{prefix}.stiffness.transition"]
+        return high * deflection - (high - low) * w * ca.tanh(deflection / w)
     return p[f"{prefix}.stiffness.k1"] * deflection + p[f"{prefix}.stiffness.k3"] * deflection**3
 
 

@@ -42,9 +42,12 @@ class SpecError(Exception):
 
 @dataclass(frozen=True)
 class Spring:
-    """A spring law: linear ``k d`` or cubic ``k1 d + k3 d^3``."""
+    """A spring law: linear ``k d``, cubic ``k1 d + k3 d^3``, or soft then
+    stiff ``high d - (high - low) w tanh(d / w)`` (a strain-wave or cycloid
+    gearbox: slope ``low`` at zero torque, ``high`` beyond the transition
+    ``w``; analytic, so every derivative the DAE takes is continuous)."""
 
-    law: str  # "linear" | "cubic"
+    law: str  # "linear" | "cubic" | "soft_stiff"
     coefficients: tuple[tuple[str, float], ...]  # parameter suffix -> value
 
 
@@ -255,7 +258,28 @@ def _check_inertia(ck: _Checker, node, where: str) -> dict[str, float] | None:
     return values
 
 
+SOFT_STIFF_KEYS = ("low", "high", "transition")
+
+
+def _check_soft_stiff(ck: _Checker, node, where: str) -> Spring | None:
+    node = ck.mapping(node, where, SOFT_STIFF_KEYS, ())
+    if node is None or any(k not in node for k in SOFT_STIFF_KEYS):
+        return None
+    low, high, transition = (ck.number(node[k], f"{where}.{k}", minimum=0.0, strict=True) for k in SOFT_STIFF_KEYS)
+    if None in (low, high, transition):
+        return None
+    if high < low:
+        ck.fail(f"{where}.high", f"must be at least low = {low!r} (got {high!r})")
+        return None
+    return Spring(
+        "soft_stiff",
+        (("stiffness.low", low), ("stiffness.high", high), ("stiffness.transition", transition)),
+    )
+
+
 def _check_spring(ck: _Checker, node, where: str) -> Spring | None:
+    if isinstance(node, dict) and any(k in node for k in SOFT_STIFF_KEYS):
+        return _check_soft_stiff(ck, node, where)
     if isinstance(node, dict):
         node = ck.mapping(node, where, ("k1", "k3"), ())
         if node is None or "k1" not in node or "k3" not in node:

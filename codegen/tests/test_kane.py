@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from ruamel.yaml import YAML
 
+from conftest import REPO
 from flexdae_codegen import functions, kane, spec
 
 
@@ -88,3 +89,25 @@ def test_orientation_outputs_follow_roll_pitch_yaw():
     r = ca.mtimes([kane.rotation("z", 0.3), kane.rotation("y", -0.2), kane.rotation("x", 0.1)])
     angles = [float(ca.evalf(a)) for a in kane.roll_pitch_yaw(r)]
     np.testing.assert_allclose(angles, [0.1, -0.2, 0.3], rtol=1e-14)
+
+
+def test_soft_then_stiff_gearbox_law():
+    robot = spec.load(REPO / "robot-specs" / "planar5dof_sw.yaml")
+    p = kane.Parameters(robot)
+    d = ca.SX.sym("d")
+    torque = kane.spring_torque(p, "rb1.joint.ry", "soft_stiff", d)
+    f = ca.Function("f", [p.vector, d], [torque, ca.jacobian(torque, d)])
+    values = ca.DM([v for _, v in robot.parameters()])
+    low, high, w = 4.0e4, 1.2e5, 0.005
+    for deflection, slope in [(0.0, low), (20 * w, high), (-20 * w, high)]:
+        tau, k = (float(x) for x in f(values, deflection))
+        assert abs(k - slope) < 1e-9 * high
+    # odd, and past the transition the high slope offset by (high - low) w, to
+    # within (high - low) w (1 - tanh(d / w)), about 2 (high - low) w exp(-2 d / w)
+    d_far = 10 * w
+    tau_plus, _ = f(values, d_far)
+    tau_minus, _ = f(values, -d_far)
+    assert float(tau_plus) == -float(tau_minus)
+    gap = abs(float(tau_plus) - (high * d_far - (high - low) * w))
+    expected_gap = 2 * (high - low) * w * np.exp(-2 * d_far / w)
+    assert 0.9 * expected_gap < gap < 1.1 * expected_gap

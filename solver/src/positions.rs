@@ -364,8 +364,11 @@ fn motor_positions<const N: usize, const M: usize, R: Model<N, M>>(
     let mut r_k = SVector::<f64, M>::from_fn(|j, _| r_final[roles.motor_dof[j]]);
     // the motor rows' own iteration evaluates at the final q_a
     let trig = if R::INFO.linear_gearboxes { arm.trig } else { arm.trig.shifted(&arm.last_step, &q_a) };
+    // a nonlinear gearbox's slope moves with its deflection (a soft-then-stiff
+    // one by 3x): after the cached one, each step takes the slope where it is
+    let mut slopes = cache.motor_slopes;
     for motor_iteration in 0..settings.max_iterations {
-        let delta = r_k.component_div(&cache.motor_slopes);
+        let delta = r_k.component_div(&slopes);
         if !all_finite(&delta) {
             return Err(SolveFailure::NotFinite { iterations });
         }
@@ -380,8 +383,9 @@ fn motor_positions<const N: usize, const M: usize, R: Model<N, M>>(
             return Err(SolveFailure::NotConverged { iterations, residual: delta.amax() });
         }
         let (x, a_a) = affine.state(&q_a, &q_m);
-        let (r, _) = robot.newton_residual(&x, &a_a, z, &trig);
-        r_k = SVector::from_fn(|j, _| r[roles.motor_dof[j]]);
+        let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z, &trig);
+        r_k = SVector::from_fn(|j, _| system.r[roles.motor_dof[j]]);
+        slopes = system.motor_slopes;
     }
     Ok(q_m)
 }

@@ -4,6 +4,9 @@ use crate::{AXES, Body, Dof, DofKind, INERTIA_KEYS, MotorLimits, OUTPUT_NAMES, R
 use nalgebra::Matrix3;
 use yaml_rust2::Yaml;
 
+/// Keys of the soft-then-stiff spring law.
+const SOFT_STIFF_KEYS: [&str; 3] = ["low", "high", "transition"];
+
 #[derive(Default)]
 struct Checker {
     problems: Vec<String>,
@@ -169,7 +172,24 @@ impl Checker {
         Some(j)
     }
 
+    fn soft_stiff(&mut self, node: &Yaml, path: &str) -> Option<Spring> {
+        let map = self.mapping(node, path, &SOFT_STIFF_KEYS, &[])?;
+        let mut coefficient = |key: &str| get(&map, key).and_then(|v| self.number(v, &format!("{path}.{key}"), Some((0.0, true))));
+        let (low, high, transition) = (coefficient("low"), coefficient("high"), coefficient("transition"));
+        let (low, high, transition) = (low?, high?, transition?);
+        if high < low {
+            self.fail(&format!("{path}.high"), format!("must be at least low = {low:?} (got {high:?})"));
+            return None;
+        }
+        Some(Spring::SoftStiff { low, high, transition })
+    }
+
     fn spring(&mut self, node: &Yaml, path: &str) -> Option<Spring> {
+        if let Yaml::Hash(h) = node
+            && SOFT_STIFF_KEYS.iter().any(|k| h.contains_key(&Yaml::String((*k).to_owned())))
+        {
+            return self.soft_stiff(node, path);
+        }
         if let Yaml::Hash(_) = node {
             let map = self.mapping(node, path, &["k1", "k3"], &[])?;
             let (k1, k3) = (get(&map, "k1")?, get(&map, "k3")?);

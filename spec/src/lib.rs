@@ -64,6 +64,17 @@ pub enum Spring {
         /// Cubic coefficient.
         k3: f64,
     },
+    /// Soft then stiff, `high d - (high - low) w tanh(d / w)`: a strain-wave
+    /// or cycloid gearbox, slope `low` at zero torque and `high` beyond the
+    /// transition `w` (analytic: every derivative the DAE takes is continuous).
+    SoftStiff {
+        /// Stiffness at zero deflection.
+        low: f64,
+        /// Stiffness well beyond the transition.
+        high: f64,
+        /// Deflection of the transition `w` (rad or m).
+        transition: f64,
+    },
 }
 
 impl Spring {
@@ -72,6 +83,7 @@ impl Spring {
         match self {
             Self::Linear { .. } => "linear",
             Self::Cubic { .. } => "cubic",
+            Self::SoftStiff { .. } => "soft_stiff",
         }
     }
 
@@ -79,6 +91,7 @@ impl Spring {
         match *self {
             Self::Linear { k } => vec![("stiffness", k)],
             Self::Cubic { k1, k3 } => vec![("stiffness.k1", k1), ("stiffness.k3", k3)],
+            Self::SoftStiff { low, high, transition } => vec![("stiffness.low", low), ("stiffness.high", high), ("stiffness.transition", transition)],
         }
     }
 }

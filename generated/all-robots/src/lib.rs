@@ -10,6 +10,7 @@ pub static ROBOTS: &[&RobotInfo] = &[
     &flexdae_industrial6_fj::INFO,
     &flexdae_planar5dof::INFO,
     &flexdae_planar5dof_fj::INFO,
+    &flexdae_planar5dof_sw::INFO,
     &flexdae_spatial3r::INFO,
 ];
 /// Something done with one robot model, whatever its dimensions.
@@ -59,6 +60,12 @@ pub fn visit<V: RobotVisitor>(
         "planar5dof_fj" => {
             Some(
                 flexdae_planar5dof_fj::Planar5dofFj::from_parameters(parameters)
+                    .map(|r| visitor.visit(r)),
+            )
+        }
+        "planar5dof_sw" => {
+            Some(
+                flexdae_planar5dof_sw::Planar5dofSw::from_parameters(parameters)
                     .map(|r| visitor.visit(r)),
             )
         }
