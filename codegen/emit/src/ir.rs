@@ -74,9 +74,54 @@ pub enum Instruction {
     /// `output[i].nonzero[k] := w`.
     Output { output: usize, nonzero: usize, w: usize },
     /// `w := op(a)`.
-    Unary { op: String, w: usize, a: usize },
+    Unary { op: UnaryOp, w: usize, a: usize },
     /// `w := op(a, b)`.
-    Binary { op: String, w: usize, a: usize, b: usize },
+    Binary { op: BinaryOp, w: usize, a: usize, b: usize },
+}
+
+/// A one-operand operation, by its IR name in lower case (`codegen/flexdae_codegen/ir.py`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UnaryOp {
+    Assign,
+    Neg,
+    Sq,
+    Twice,
+    Inv,
+    Abs,
+    Sqrt,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Exp,
+    Log,
+    Sinh,
+    Cosh,
+    Tanh,
+}
+
+/// A two-operand operation, by its IR name in lower case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BinaryOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+    Atan2,
+    Min,
+    Max,
+    Hypot,
+    Copysign,
+}
+
+/// The operation named `op`, or which kind of operation is not supported.
+fn operation<T: serde::de::DeserializeOwned>(op: &str, kind: &str) -> Result<T, String> {
+    T::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(op)).map_err(|_| format!("unsupported {kind} operation '{op}'"))
 }
 
 impl Function {
@@ -129,10 +174,34 @@ impl Function {
                 }
                 Instruction::Const { w: slot(1)?, value }
             }
-            (_, 3) => Instruction::Unary { op: op.to_owned(), w: slot(1)?, a: slot(2)? },
-            (_, 4) => Instruction::Binary { op: op.to_owned(), w: slot(1)?, a: slot(2)?, b: slot(3)? },
+            (_, 3) => Instruction::Unary { op: operation(op, "unary")?, w: slot(1)?, a: slot(2)? },
+            (_, 4) => Instruction::Binary { op: operation(op, "binary")?, w: slot(1)?, a: slot(2)?, b: slot(3)? },
             _ => return Err(format!("malformed instruction {raw:?}")),
         };
         Ok(instruction)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn function(instructions: Vec<Vec<serde_json::Value>>) -> Function {
+        Function { name: "f".into(), doc: String::new(), inputs: Vec::new(), outputs: Vec::new(), work_size: 2, instructions }
+    }
+
+    #[test]
+    fn operations_decode_to_their_enum_and_an_unknown_one_is_named() {
+        let f = function(vec![vec![json!("tanh"), json!(1), json!(0)], vec![json!("copysign"), json!(0), json!(0), json!(1)]]);
+        assert_eq!(
+            f.decode().unwrap(),
+            [Instruction::Unary { op: UnaryOp::Tanh, w: 1, a: 0 }, Instruction::Binary { op: BinaryOp::Copysign, w: 0, a: 0, b: 1 }]
+        );
+        // CasADi's sign(0) is 0 and Rust's signum(0.0) is 1: not emitted
+        let f = function(vec![vec![json!("sign"), json!(1), json!(0)]]);
+        assert_eq!(f.decode().unwrap_err(), "f: instruction 0: unsupported unary operation 'sign'");
+        let f = function(vec![vec![json!("fmod"), json!(1), json!(0), json!(1)]]);
+        assert_eq!(f.decode().unwrap_err(), "f: instruction 0: unsupported binary operation 'fmod'");
     }
 }

@@ -19,7 +19,7 @@
 //! stack (`[f64; work_size]`, indexed by its CasADi work slot) when it is
 //! computed, and read from there.
 
-use crate::ir::{Function, Instruction};
+use crate::ir::{BinaryOp, Function, Instruction, UnaryOp};
 use std::collections::HashSet;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -94,57 +94,61 @@ impl Operand {
     }
 }
 
-fn unary(op: &str, operand: &Operand) -> Result<TokenStream, String> {
+fn unary(op: UnaryOp, operand: &Operand) -> TokenStream {
     let a = operand.arithmetic();
     let r = operand.receiver();
-    Ok(match op {
-        "assign" => operand.value(),
-        "neg" => quote!(-#a),
-        "sq" => quote!(#a * #a),
-        "twice" => quote!(#a + #a),
-        "inv" => quote!(1.0 / #a),
-        "abs" => quote!(#r.abs()),
-        "sqrt" | "sin" | "cos" | "tan" | "asin" | "acos" | "atan" | "exp" | "sinh" | "cosh"
-        | "tanh" => {
-            let f = format_ident!("{}", op);
-            quote!(#r.#f())
-        }
-        "log" => quote!(#r.ln()),
-        _ => return Err(format!("unsupported unary operation '{op}'")),
-    })
+    match op {
+        UnaryOp::Assign => operand.value(),
+        UnaryOp::Neg => quote!(-#a),
+        UnaryOp::Sq => quote!(#a * #a),
+        UnaryOp::Twice => quote!(#a + #a),
+        UnaryOp::Inv => quote!(1.0 / #a),
+        UnaryOp::Abs => quote!(#r.abs()),
+        UnaryOp::Sqrt => quote!(#r.sqrt()),
+        UnaryOp::Sin => quote!(#r.sin()),
+        UnaryOp::Cos => quote!(#r.cos()),
+        UnaryOp::Tan => quote!(#r.tan()),
+        UnaryOp::Asin => quote!(#r.asin()),
+        UnaryOp::Acos => quote!(#r.acos()),
+        UnaryOp::Atan => quote!(#r.atan()),
+        UnaryOp::Exp => quote!(#r.exp()),
+        UnaryOp::Log => quote!(#r.ln()),
+        UnaryOp::Sinh => quote!(#r.sinh()),
+        UnaryOp::Cosh => quote!(#r.cosh()),
+        UnaryOp::Tanh => quote!(#r.tanh()),
+    }
 }
 
-fn binary(op: &str, lhs: &Operand, rhs: &Operand) -> Result<TokenStream, String> {
+fn binary(op: BinaryOp, lhs: &Operand, rhs: &Operand) -> TokenStream {
     let (a, b, r) = (lhs.arithmetic(), rhs.arithmetic(), lhs.receiver());
-    Ok(match op {
-        "add" => quote!(#a + #b),
-        "sub" => quote!(#a - #b),
-        "mul" => quote!(#a * #b),
-        "div" => quote!(#a / #b),
-        "pow" => match rhs {
+    match op {
+        BinaryOp::Add => quote!(#a + #b),
+        BinaryOp::Sub => quote!(#a - #b),
+        BinaryOp::Mul => quote!(#a * #b),
+        BinaryOp::Div => quote!(#a / #b),
+        BinaryOp::Pow => match rhs {
             Operand::Const(e) if *e == e.trunc() && e.abs() <= 16.0 => {
                 let e = Literal::i32_unsuffixed(*e as i32);
                 quote!(#r.powi(#e))
             }
             _ => quote!(#r.powf(#b)),
         },
-        "atan2" => quote!(#r.atan2(#b)),
-        "min" => quote!(#r.min(#b)),
-        "max" => quote!(#r.max(#b)),
-        "hypot" => quote!(#r.hypot(#b)),
-        "copysign" => quote!(#r.copysign(#b)),
-        _ => return Err(format!("unsupported binary operation '{op}'")),
-    })
+        BinaryOp::Atan2 => quote!(#r.atan2(#b)),
+        BinaryOp::Min => quote!(#r.min(#b)),
+        BinaryOp::Max => quote!(#r.max(#b)),
+        BinaryOp::Hypot => quote!(#r.hypot(#b)),
+        BinaryOp::Copysign => quote!(#r.copysign(#b)),
+    }
 }
 
 /// `w op= b` for `w := w op b`, where Rust has the compound operator.
-fn compound(op: &str, rhs: &Operand) -> Option<TokenStream> {
+fn compound(op: BinaryOp, rhs: &Operand) -> Option<TokenStream> {
     let b = rhs.arithmetic();
     Some(match op {
-        "add" => quote!(+= #b),
-        "sub" => quote!(-= #b),
-        "mul" => quote!(*= #b),
-        "div" => quote!(/= #b),
+        BinaryOp::Add => quote!(+= #b),
+        BinaryOp::Sub => quote!(-= #b),
+        BinaryOp::Mul => quote!(*= #b),
+        BinaryOp::Div => quote!(/= #b),
         _ => return None,
     })
 }
@@ -233,7 +237,7 @@ fn part(
                 continue;
             }
             Instruction::Unary { op, w, a } => {
-                let value = unary(op, &read(slot, *a, &mut uses_work)?)?;
+                let value = unary(*op, &read(slot, *a, &mut uses_work)?);
                 (*w, quote!(= #value))
             }
             Instruction::Binary { op, w, a, b } => {
@@ -242,16 +246,16 @@ fn part(
                 // addition and multiplication commute exactly, so `w := x + w`
                 // is `w += x` too.
                 let in_place = if a == w && matches!(lhs, Operand::Local(_)) {
-                    compound(op, &rhs)
-                } else if b == w && a != w && matches!(rhs, Operand::Local(_)) && (op == "add" || op == "mul") {
-                    compound(op, &lhs)
+                    compound(*op, &rhs)
+                } else if b == w && a != w && matches!(rhs, Operand::Local(_)) && matches!(op, BinaryOp::Add | BinaryOp::Mul) {
+                    compound(*op, &lhs)
                 } else {
                     None
                 };
                 match in_place {
                     Some(assign) => (*w, assign),
                     None => {
-                        let value = binary(op, &lhs, &rhs)?;
+                        let value = binary(*op, &lhs, &rhs);
                         (*w, quote!(= #value))
                     }
                 }
