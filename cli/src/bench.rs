@@ -22,6 +22,8 @@ pub struct Request<'a> {
     /// Where to write the reference, start state, parameters and torques, for
     /// a peer implementation to run the same trajectory.
     pub export: Option<&'a Path>,
+    /// A parameter file whose values replace the spec's.
+    pub parameters: Option<&'a Path>,
 }
 
 struct Bench<'a> {
@@ -135,6 +137,6 @@ pub fn run(request: &Request<'_>) -> Result<String, String> {
     if !(request.tolerance.is_finite() && request.tolerance >= 0.0) {
         return Err(format!("--tolerance must be a number >= 0 (got {})", request.tolerance));
     }
-    let robot = resolve(request.spec)?;
+    let robot = resolve(request.spec)?.with_parameter_file(request.parameters)?;
     robot.visit(Bench { request })
 }

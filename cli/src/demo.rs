@@ -142,10 +142,10 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
 }
 
 /// Run `flexdae demo`; the summary and table on success.
-pub fn run_demo(experiment_path: &Path, out: &Path) -> Result<String, String> {
+pub fn run_demo(experiment_path: &Path, out: &Path, parameters: Option<&Path>) -> Result<String, String> {
     let experiment = Experiment::load(experiment_path)?;
     let base = experiment_path.parent().unwrap_or(Path::new("."));
-    let robot = resolve(&base.join(&experiment.robot)).map_err(in_field(experiment_path, "robot"))?;
+    let robot = resolve(&base.join(&experiment.robot)).map_err(in_field(experiment_path, "robot"))?.with_parameter_file(parameters)?;
     let fj = resolve(&base.join(&experiment.flexible_joint_robot)).map_err(in_field(experiment_path, "flexible_joint_robot"))?;
     let demo = Demo { experiment: &experiment, out, fj: &fj };
     robot.visit(&demo).map_err(|e| naming_the_file(experiment_path, e))

@@ -126,6 +126,8 @@ pub struct Request<'a> {
     pub allow_rough: bool,
     /// Each motor's limits, from the spec ([`run`] fills them in).
     pub limits: Vec<MotorLimits>,
+    /// A parameter file whose values replace the spec's.
+    pub parameters: Option<&'a Path>,
 }
 
 struct Solve<'a> {
@@ -424,7 +426,7 @@ fn zero_dynamics_note<const N: usize, const M: usize, R: Model<N, M>>(robot: &R,
 
 /// Run `flexdae ffw`.
 pub fn run(request: &Request<'_>) -> Result<String, String> {
-    let robot = resolve(request.spec)?;
+    let robot = resolve(request.spec)?.with_parameter_file(request.parameters)?;
     if !(request.h.is_finite() && request.h > 0.0) {
         return Err(format!("--h must be a positive number (got {})", request.h));
     }

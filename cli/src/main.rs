@@ -84,6 +84,9 @@ enum Command {
         /// kink: the torque there is meaningless), refused by default.
         #[arg(long)]
         allow_rough: bool,
+        /// Parameter file (JSON, as flexdae identify writes it) whose values replace the spec's.
+        #[arg(long)]
+        parameters: Option<PathBuf>,
     },
     /// Time the feedforward step over a circle like the paper's (JSON to stdout).
     Bench {
@@ -108,6 +111,9 @@ enum Command {
         /// Newton tolerance on the positions, relative to max(1, |q|); 0: the rounding floor.
         #[arg(long, default_value_t = flexdae_solver::Options::default().newton.tolerance)]
         tolerance: f64,
+        /// Parameter file (JSON) whose values replace the spec's.
+        #[arg(long)]
+        parameters: Option<PathBuf>,
     },
     /// Zero dynamics (minimum-phase check) along the benchmark circle (JSON to stdout).
     Zeros {
@@ -158,6 +164,9 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out/paper")]
         out: PathBuf,
+        /// Parameter file (JSON) whose values replace the robot spec's.
+        #[arg(long)]
+        parameters: Option<PathBuf>,
     },
 }
 
@@ -172,10 +181,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
         Command::Analyze { spec, configuration, out, json } => analyze::run(&analyze::Request { spec: &spec, configuration: &configuration, out: out.as_deref(), json }),
-        Command::Demo { experiment, out } => demo::run_demo(&experiment, &out),
+        Command::Demo { experiment, out, parameters } => demo::run_demo(&experiment, &out, parameters.as_deref()),
         Command::DemoIndustrial { experiment, out } => demo_industrial::run(&experiment, &out),
-        Command::Bench { spec, h, order, steps, repeats, export, tolerance } => {
-            bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref() })
+        Command::Bench { spec, h, order, steps, repeats, export, tolerance, parameters } => {
+            bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref(), parameters: parameters.as_deref() })
         }
         Command::Zeros { spec, h, steps, every } => zeros::run(&zeros::Request { spec: &spec, h, steps, every }),
         Command::Ffw {
@@ -193,6 +202,7 @@ fn main() -> ExitCode {
             preview,
             preview_time,
             allow_rough,
+            parameters,
         } => ffw::run(&ffw::Request {
             spec: &spec,
             reference: &reference,
@@ -209,6 +219,7 @@ fn main() -> ExitCode {
             out: &out,
             tolerance,
             limits: Vec::new(),
+            parameters: parameters.as_deref(),
         }),
     };
     match result {

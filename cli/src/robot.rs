@@ -30,7 +30,40 @@ pub fn resolve(path: &Path) -> Result<Resolved, String> {
     Ok(Resolved { spec, info, parameters })
 }
 
+/// A parameter file, as `flexdae identify` writes it: `{"parameters":
+/// {"rb3.mass": 209.87, ..}, "std": {..}}` (standard deviations optional,
+/// checked but not used).
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParameterFile {
+    parameters: std::collections::BTreeMap<String, f64>,
+    #[serde(default)]
+    std: std::collections::BTreeMap<String, f64>,
+}
+
 impl Resolved {
+    /// The spec's values with those of the parameter file `path` (JSON)
+    /// instead; every name must be one of the robot's parameters.
+    pub fn with_parameter_file(mut self, path: Option<&Path>) -> Result<Self, String> {
+        let Some(path) = path else { return Ok(self) };
+        let source = path.display();
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{source}: {e}"))?;
+        let file: ParameterFile = serde_json::from_str(&text).map_err(|e| format!("{source}: {e}"))?;
+        for (name, value) in &file.parameters {
+            let index = self.info.parameter_index(name).ok_or_else(|| {
+                format!("{source}: parameters.{name}: {} has no such parameter (it has: {})", self.info.name, self.info.parameter_names.join(", "))
+            })?;
+            if !value.is_finite() {
+                return Err(format!("{source}: parameters.{name}: must be a finite number (got {value})"));
+            }
+            self.parameters[index] = *value;
+        }
+        if let Some((name, sigma)) = file.std.iter().find(|(name, sigma)| !file.parameters.contains_key(*name) || !(sigma.is_finite() && **sigma >= 0.0)) {
+            return Err(format!("{source}: std.{name}: must be a number >= 0 for a parameter of the file (got {sigma})"));
+        }
+        Ok(self)
+    }
+
     /// Run `visitor` on the generated model with the spec's parameters.
     pub fn visit<T, V: flexdae_robots::RobotVisitor<Output = Result<T, String>>>(&self, visitor: V) -> Result<T, String> {
         flexdae_robots::visit(self.info.name, &self.parameters, visitor)

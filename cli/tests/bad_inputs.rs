@@ -1,5 +1,5 @@
 //! Every malformed input of `tests/bad-inputs/` (reference CSVs, `eval` state
-//! files, experiment files, specs) and every invalid spec fixture of
+//! files, experiment files, specs, parameter files) and every invalid spec fixture of
 //! `tests/specs/invalid/`, through the command that reads it: exit code 2, no
 //! panic, a message that names the file and says what is wrong
 //! (`tests/bad-inputs/expected.tsv`), within seconds. Then a spec and an
@@ -27,6 +27,10 @@ fn command_for(kind: &str, file: &str, scratch: &Path) -> Vec<String> {
         "states" => owned(&["eval", "--spec", "robot-specs/planar5dof.yaml", "--states", file]),
         "experiments" => owned(&["demo", "--experiment", file, "--out", &out]),
         "specs" => owned(&["eval", "--spec", file, "--states", &states]),
+        "parameters" => {
+            let reference = scratch.join("rest.csv").display().to_string();
+            owned(&["ffw", "--spec", "robot-specs/planar5dof.yaml", "--reference", &reference, "--h", "0.001", "--initial-configuration", "0,0.3,0", "--out", &out, "--parameters", file])
+        }
         other => panic!("no command for {other}"),
     }
 }
@@ -49,6 +53,10 @@ fn scratch() -> PathBuf {
     let dir = std::env::temp_dir().join(format!("flexdae-bad-inputs-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("states.json"), "{\"states\": []}").unwrap();
+    // the planar robot at rest at its start, 20 samples at 1 ms
+    let (x, z) = (1.0 + 1.2 * 0.3_f64.cos(), -1.2 * 0.3_f64.sin());
+    let rows: String = (0..20).map(|k| format!("{},{x},{z}\n", k as f64 * 0.001)).collect();
+    std::fs::write(dir.join("rest.csv"), format!("t,z1,z2\n{rows}")).unwrap();
     dir
 }
 
@@ -58,7 +66,7 @@ fn every_bad_input_is_refused_with_the_file_and_what_is_wrong() {
     let manifest = std::fs::read_to_string(repo().join("tests/bad-inputs/expected.tsv")).unwrap();
     let cases: Vec<(&str, &str)> = manifest.lines().filter(|l| !l.starts_with('#')).map(|l| l.split_once('\t').unwrap()).collect();
     // every file of the corpus is in the manifest
-    for kind in ["references", "states", "experiments", "specs"] {
+    for kind in ["references", "states", "experiments", "specs", "parameters"] {
         for entry in std::fs::read_dir(repo().join("tests/bad-inputs").join(kind)).unwrap() {
             let name = format!("{kind}/{}", entry.unwrap().file_name().to_string_lossy());
             assert!(cases.iter().any(|(path, _)| *path == name), "{name} is not in expected.tsv");

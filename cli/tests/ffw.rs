@@ -276,3 +276,34 @@ fn exceeded_motor_limits_are_reported() {
     assert!(message.contains("warning: motor 2 speed exceeds its limit of 0.5 rad/s at "), "{message}");
     assert!(message.contains("(worst 6.5421e-1 rad/s at t = 0.086000 s)"), "{message}");
 }
+
+/// `--parameters P.json` gives the feedforward of the spec with those values
+/// written into it, to the bit; the standard deviations are optional.
+#[test]
+fn a_parameter_file_overrides_the_spec_as_an_edited_spec_would() {
+    let dir = scratch("parameters");
+    let spec = std::fs::read_to_string(repo().join("robot-specs/planar5dof.yaml")).unwrap();
+    assert_eq!(spec.matches("mass: 200.0").count(), 1, "rb3's mass");
+    std::fs::write(dir.join("heavier.yaml"), spec.replace("mass: 200.0", "mass: 210.5")).unwrap();
+    std::fs::write(dir.join("p.json"), r#"{"parameters": {"rb3.mass": 210.5}, "std": {"rb3.mass": 0.2}}"#).unwrap();
+    std::fs::write(dir.join("z.csv"), reference(0.001, 300, false)).unwrap();
+    let run = |spec: PathBuf, extra: &[&str], out: &str| {
+        let output = Command::new(env!("CARGO_BIN_EXE_flexdae"))
+            .args(["ffw", "--spec"])
+            .arg(spec)
+            .arg("--reference")
+            .arg(dir.join("z.csv"))
+            .args(["--h", "0.001", "--initial-configuration", "0,0.3,0", "--out"])
+            .arg(dir.join(out))
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        std::fs::read_to_string(dir.join(out)).unwrap()
+    };
+    let edited = run(dir.join("heavier.yaml"), &[], "edited.csv");
+    let overridden = run(repo().join("robot-specs/planar5dof.yaml"), &["--parameters", dir.join("p.json").to_str().unwrap()], "overridden.csv");
+    let nominal = run(repo().join("robot-specs/planar5dof.yaml"), &[], "nominal.csv");
+    assert_eq!(edited, overridden);
+    assert_ne!(edited, nominal);
+}
