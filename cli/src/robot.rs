@@ -58,7 +58,7 @@ impl Resolved {
             }
             self.parameters[index] = *value;
         }
-        if let Some((name, sigma)) = file.std.iter().find(|(name, sigma)| !file.parameters.contains_key(*name) || !(sigma.is_finite() && **sigma >= 0.0)) {
+        if let Some((name, sigma)) = file.std.iter().find(|(name, sigma)| !(file.parameters.contains_key(*name) && sigma.is_finite() && **sigma >= 0.0)) {
             return Err(format!("{source}: std.{name}: must be a number >= 0 for a parameter of the file (got {sigma})"));
         }
         Ok(self)
