@@ -16,7 +16,8 @@ fn repo() -> PathBuf {
 }
 
 fn texts(dir: &str) -> Vec<String> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(repo().join(dir)).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "yaml")).collect();
+    let mut files: Vec<PathBuf> =
+        std::fs::read_dir(repo().join(dir)).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "yaml")).collect();
     files.sort();
     files.iter().map(|p| std::fs::read_to_string(p).unwrap()).collect()
 }
@@ -32,7 +33,10 @@ enum Edit {
 }
 
 fn edit() -> impl Strategy<Value = Edit> {
-    let piece = prop::sample::select(vec!["[", "]", "{", "}", ":", ": ", "- ", "&a ", "*a", "'", "\"", "#", "\n", "\t", "  ", ",", "-1e308", ".nan", "~", "!!str ", "\u{ff}", "0x", "1e999", "---\n"]);
+    let piece = prop::sample::select(vec![
+        "[", "]", "{", "}", ":", ": ", "- ", "&a ", "*a", "'", "\"", "#", "\n", "\t", "  ", ",", "-1e308", ".nan", "~", "!!str ", "\u{ff}", "0x", "1e999",
+        "---\n",
+    ]);
     prop_oneof![
         (0.0..1.0f64, 1usize..40).prop_map(|(at, len)| Edit::Delete { at, len }),
         (0.0..1.0f64, prop::collection::vec(piece, 1..4)).prop_map(|(at, p)| Edit::Insert { at, what: p.concat() }),

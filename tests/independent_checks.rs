@@ -49,7 +49,13 @@ impl PlanarChain {
     /// `dp/dq_i` and second derivatives `d2p/dq_i dq_l`.
     fn point(&self, q: &[f64], k: usize, r: &Vector2<f64>) -> PointDerivatives {
         let n = q.len();
-        let theta: Vec<f64> = q.iter().scan(0.0, |acc, qi| { *acc += qi; Some(*acc) }).collect();
+        let theta: Vec<f64> = q
+            .iter()
+            .scan(0.0, |acc, qi| {
+                *acc += qi;
+                Some(*acc)
+            })
+            .collect();
         let mut p = Vector2::zeros();
         let mut dp = vec![Vector2::zeros(); n];
         let mut ddp = vec![vec![Vector2::zeros(); n]; n];
@@ -170,8 +176,7 @@ fn planar_robot_matches_the_closed_form_planar_chain() {
                 + param(info, &values, &format!("{body}.joint.ry.damping")) * (x.v_a[k] - x.v_m[k]);
             worst = worst.max(rel(tau_a[k], -gearbox, 1.0)).max(rel(tau_m[k], gearbox, 1.0));
         }
-        let elastic = param(info, &values, "rb3.joint.ry.stiffness") * x.q_a[2]
-            + param(info, &values, "rb3.joint.ry.damping") * x.v_a[2];
+        let elastic = param(info, &values, "rb3.joint.ry.stiffness") * x.q_a[2] + param(info, &values, "rb3.joint.ry.damping") * x.v_a[2];
         worst = worst.max(rel(tau_a[2], -elastic, 1.0));
     }
     println!("planar5dof vs closed form: worst relative difference {worst:.2e}");
@@ -270,10 +275,7 @@ fn every_robot_satisfies_the_energy_checks() {
                 *w = w.max(e);
             }
         }
-        println!(
-            "{}: kinetic energy {:.2e}, gravity {:.2e}, power balance {:.2e} (worst relative)",
-            info.name, worst[0], worst[1], worst[2]
-        );
+        println!("{}: kinetic energy {:.2e}, gravity {:.2e}, power balance {:.2e} (worst relative)", info.name, worst[0], worst[1], worst[2]);
         for (what, e) in ["kinetic energy", "gravity = -dV/dq", "power balance"].iter().zip(worst) {
             if e > 1e-6 {
                 failures.push(format!("{}: {what}: relative error {e:.3e}", info.name));

@@ -13,11 +13,7 @@ const SAMPLES: u64 = 20;
 fn check(what: &str, analytic: &DMatrix<f64>, fd: &DMatrix<f64>) -> Result<f64, String> {
     let floor = 1e-6 * analytic.amax().max(fd.amax()).max(1e-300);
     let error = relative_error(analytic, fd, floor);
-    if error < TOLERANCE {
-        Ok(error)
-    } else {
-        Err(format!("{what}: relative error {error:.3e} >= {TOLERANCE:.0e}"))
-    }
+    if error < TOLERANCE { Ok(error) } else { Err(format!("{what}: relative error {error:.3e} >= {TOLERANCE:.0e}")) }
 }
 
 fn dvec<const K: usize>(v: &SVector<f64, K>) -> DVector<f64> {
@@ -38,12 +34,7 @@ enum Arg {
     AA,
 }
 
-fn residual_fd<const N: usize, const M: usize, R: Model<N, M>>(
-    robot: &R,
-    x: &State<N, M>,
-    a_a: &SVector<f64, N>,
-    arg: Arg,
-) -> DMatrix<f64> {
+fn residual_fd<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>, arg: Arg) -> DMatrix<f64> {
     let base = match arg {
         Arg::QA => dvec(&x.q_a),
         Arg::QM => dvec(&x.q_m),
@@ -218,9 +209,7 @@ fn every_generated_jacobian_matches_finite_differences() {
         for sample in 0..SAMPLES {
             let seed = 1000 * sample + info.dofs.len() as u64;
             let params = random_parameters(info, &mut rng(seed));
-            let (problems, error) = flexdae_robots::visit(info.name, &params, AllChecks { seed })
-                .expect("listed robot")
-                .expect("valid parameters");
+            let (problems, error) = flexdae_robots::visit(info.name, &params, AllChecks { seed }).expect("listed robot").expect("valid parameters");
             failures.extend(problems.into_iter().map(|p| format!("{} sample {sample}: {p}", info.name)));
             worst = worst.max(error);
         }

@@ -71,10 +71,7 @@ const NON_MINIMUM_PHASE: &[&str] = &["spatial3r", "industrial6"];
 fn every_robot_rests_consistently_and_tracks_a_small_move() {
     for info in ROBOTS {
         let params = info.nominal_parameters.to_vec();
-        let outcome = flexdae_robots::visit(info.name, &params, RestAndSteps { seed: 3 })
-            .unwrap()
-            .unwrap()
-            .unwrap_or_else(|e| panic!("{}: {e}", info.name));
+        let outcome = flexdae_robots::visit(info.name, &params, RestAndSteps { seed: 3 }).unwrap().unwrap().unwrap_or_else(|e| panic!("{}: {e}", info.name));
         println!("{}: static residual {:.2e} (of gravity), steps: {:?}", info.name, outcome.static_error, outcome.steps);
         assert!(outcome.static_error < 1e-9, "{}: static residual {:.3e}", info.name, outcome.static_error);
         match outcome.steps {

@@ -27,11 +27,8 @@ fn every_invalid_fixture_is_rejected_with_its_message() {
     let mut failures = Vec::new();
     for path in files {
         let text = fs::read_to_string(&path).unwrap();
-        let expect = text
-            .lines()
-            .next()
-            .and_then(|l| l.strip_prefix("# expect: "))
-            .unwrap_or_else(|| panic!("{}: first line must be '# expect: ...'", path.display()));
+        let expect =
+            text.lines().next().and_then(|l| l.strip_prefix("# expect: ")).unwrap_or_else(|| panic!("{}: first line must be '# expect: ...'", path.display()));
         match flexdae_spec::load(&path) {
             Ok(_) => failures.push(format!("{}: accepted, expected '{expect}'", path.display())),
             Err(e) => {
@@ -55,8 +52,7 @@ fn every_robot_spec_matches_its_generated_crate() {
     assert!(!files.is_empty());
     for path in files {
         let spec = flexdae_spec::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let info = flexdae_robots::find_by_name(&spec.name)
-            .unwrap_or_else(|| panic!("{}: no generated crate named {}", path.display(), spec.name));
+        let info = flexdae_robots::find_by_name(&spec.name).unwrap_or_else(|| panic!("{}: no generated crate named {}", path.display(), spec.name));
         // the Rust reading of the spec gives the same structure and parameters as the Python one
         assert_eq!(spec.structure(), info.structure, "{}", path.display());
         let params = spec.parameters();

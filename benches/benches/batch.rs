@@ -27,9 +27,7 @@ fn batch(c: &mut Criterion) {
     group.throughput(Throughput::Elements((JOBS * STEPS) as u64));
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        group.bench_function(format!("threads={threads}"), |b| {
-            b.iter(|| pool.install(|| solve_batch::<Planar5dof, 3, 2>(&jobs, 4, &x0, &reference)))
-        });
+        group.bench_function(format!("threads={threads}"), |b| b.iter(|| pool.install(|| solve_batch::<Planar5dof, 3, 2>(&jobs, 4, &x0, &reference))));
     }
     group.finish();
 }

@@ -50,7 +50,15 @@ impl Block {
     fn json(&self) -> String {
         format!(
             "{{\"first_step\": {}, \"median_ns\": {:.1}, \"p999_ns\": {:.1}, \"max_ns\": {:.1}, \"max_residual_m\": {:e}, \"max_torque_nm\": {:.3}, \"max_torque_second_difference_nm\": {:.6}, \"max_arm_speed\": {:.6}, \"resident_kb\": {}}}",
-            self.first_step, self.median_ns, self.p999_ns, self.max_ns, self.max_residual_m, self.max_torque_nm, self.max_torque_second_difference_nm, self.max_arm_speed, self.resident_kb
+            self.first_step,
+            self.median_ns,
+            self.p999_ns,
+            self.max_ns,
+            self.max_residual_m,
+            self.max_torque_nm,
+            self.max_torque_second_difference_nm,
+            self.max_arm_speed,
+            self.resident_kb
         )
     }
 }
@@ -115,11 +123,22 @@ fn main() {
         let started = Instant::now();
         let blocks = run(order);
         println!("BDF {order}: {STEPS} steps in {:.1} s", started.elapsed().as_secs_f64());
-        println!("{:>10} {:>10} {:>10} {:>10} {:>12} {:>12} {:>12} {:>10} {:>8}", "from step", "median ns", "p99.9 ns", "max ns", "residual m", "max |u| N m", "|d2u| N m", "max |v_a|", "RSS kB");
+        println!(
+            "{:>10} {:>10} {:>10} {:>10} {:>12} {:>12} {:>12} {:>10} {:>8}",
+            "from step", "median ns", "p99.9 ns", "max ns", "residual m", "max |u| N m", "|d2u| N m", "max |v_a|", "RSS kB"
+        );
         for b in &blocks {
             println!(
                 "{:>10} {:>10.0} {:>10.0} {:>10.0} {:>12.3e} {:>12.1} {:>12.3} {:>10.5} {:>8}",
-                b.first_step, b.median_ns, b.p999_ns, b.max_ns, b.max_residual_m, b.max_torque_nm, b.max_torque_second_difference_nm, b.max_arm_speed, b.resident_kb
+                b.first_step,
+                b.median_ns,
+                b.p999_ns,
+                b.max_ns,
+                b.max_residual_m,
+                b.max_torque_nm,
+                b.max_torque_second_difference_nm,
+                b.max_arm_speed,
+                b.resident_kb
             );
         }
         let entries: Vec<String> = blocks.iter().map(Block::json).collect();

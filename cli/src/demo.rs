@@ -107,14 +107,28 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
     let h0 = experiment.sample_times[0];
     let best = format!("dae-bdf{}", experiment.best_order);
     let end = path.duration() + experiment.settle_time;
-    report::plot(&out.join("fig6_path_angle.svg"), "Path angle Q and its derivatives (each over its peak)", ("t [s]", "scaled"), &report::path_angle_series(&path, path.duration()), false, false)?;
+    report::plot(
+        &out.join("fig6_path_angle.svg"),
+        "Path angle Q and its derivatives (each over its peak)",
+        ("t [s]", "scaled"),
+        &report::path_angle_series(&path, path.duration()),
+        false,
+        false,
+    )?;
     if let Some(dae) = find(&results, "dae-bdf1", h0, 0.0).and_then(|r| r.outcome.as_ref()) {
         let mut series = Vec::new();
         for j in 0..M {
             series.push(Series { name: format!("feedforward u{}", j + 1), points: dae.trace.iter().map(|r| (r.t, r.u_ffw[j])).collect() });
             series.push(Series { name: format!("applied u{} (feedforward + PID)", j + 1), points: dae.trace.iter().map(|r| (r.t, r.u[j])).collect() });
         }
-        report::plot(&out.join("fig7_torques.svg"), &format!("DAE feedforward (BDF 1, h = {} ms): motor torques", h0 * 1e3), ("t [s]", "torque [N m]"), &series, false, false)?;
+        report::plot(
+            &out.join("fig7_torques.svg"),
+            &format!("DAE feedforward (BDF 1, h = {} ms): motor torques", h0 * 1e3),
+            ("t [s]", "torque [N m]"),
+            &series,
+            false,
+            false,
+        )?;
     }
     let error_series = |methods: &[&str]| -> Vec<Series> {
         methods
@@ -124,20 +138,47 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
             .map(|(r, o)| Series { name: format!("{} ({} hold)", r.method, r.hold), points: o.trace.iter().map(|row| (row.t, row.error * 1e3)).collect() })
             .collect()
     };
-    report::plot(&out.join("fig8_path_error.svg"), &format!("Path error, nominal plant, h = {} ms", h0 * 1e3), ("t [s]", "path error [mm]"), &error_series(&["dae-bdf1", best.as_str(), "fjffw", "pid"]), true, false)?;
+    report::plot(
+        &out.join("fig8_path_error.svg"),
+        &format!("Path error, nominal plant, h = {} ms", h0 * 1e3),
+        ("t [s]", "path error [mm]"),
+        &error_series(&["dae-bdf1", best.as_str(), "fjffw", "pid"]),
+        true,
+        false,
+    )?;
     let positions: Vec<usize> = R::INFO.outputs.iter().filter_map(|o| ["x", "y", "z"].iter().position(|a| a == o)).collect();
     if positions.len() >= 2 {
         let (a, b) = (positions[0], positions[1]);
         let axis = |i: usize| ["x", "y", "z"][i];
-        let mut series = vec![Series { name: "reference".into(), points: (0..=2000).map(|i| { let p = path.at(end * i as f64 / 2000.0)[0]; (p[a] * 1e3, p[b] * 1e3) }).collect() }];
+        let mut series = vec![Series {
+            name: "reference".into(),
+            points: (0..=2000)
+                .map(|i| {
+                    let p = path.at(end * i as f64 / 2000.0)[0];
+                    (p[a] * 1e3, p[b] * 1e3)
+                })
+                .collect(),
+        }];
         for m in ["dae-bdf1", "fjffw", "pid"] {
             if let Some(o) = find(&results, m, h0, 0.0).and_then(|r| r.outcome.as_ref()) {
                 series.push(Series { name: m.into(), points: o.trace.iter().map(|row| (row.tool[a] * 1e3, row.tool[b] * 1e3)).collect() });
             }
         }
-        report::plot(&out.join("fig9_cartesian_path.svg"), &format!("Cartesian path, nominal plant, h = {} ms", h0 * 1e3), (&format!("{} [mm]", axis(a)), &format!("{} [mm]", axis(b))), &series, false, true)?;
+        report::plot(
+            &out.join("fig9_cartesian_path.svg"),
+            &format!("Cartesian path, nominal plant, h = {} ms", h0 * 1e3),
+            (&format!("{} [mm]", axis(a)), &format!("{} [mm]", axis(b))),
+            &series,
+            false,
+            true,
+        )?;
     }
-    let _ = writeln!(summary, "wrote {}/results.json, convergence.json, table.txt, signals/*.csv and fig6-fig9 (SVG) in {:.1} s", out.display(), clock.elapsed().as_secs_f64());
+    let _ = writeln!(
+        summary,
+        "wrote {}/results.json, convergence.json, table.txt, signals/*.csv and fig6-fig9 (SVG) in {:.1} s",
+        out.display(),
+        clock.elapsed().as_secs_f64()
+    );
     Ok(summary)
 }
 

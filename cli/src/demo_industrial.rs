@@ -42,7 +42,11 @@ impl<R: Model<N, M>, const N: usize, const M: usize> RobotVisitor for WithRobot<
 }
 
 impl Demo<'_> {
-    fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const NJ: usize, const MJ: usize>(&self, robot: &R, fj: Option<&J>) -> Result<String, String> {
+    fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const NJ: usize, const MJ: usize>(
+        &self,
+        robot: &R,
+        fj: Option<&J>,
+    ) -> Result<String, String> {
         let clock = std::time::Instant::now();
         let (path, cases) = run_inversion_experiment::<R, J, N, M, NJ, MJ>(self.experiment, robot, fj)?;
         let mut summary = table::<N, M, R>(self.experiment, &cases);
@@ -75,7 +79,11 @@ fn table<const N: usize, const M: usize, R: Model<N, M>>(experiment: &InversionE
         experiment.order,
         experiment.pid.bandwidth
     );
-    let _ = writeln!(s, "{:<14} {:>10} {:>16} {:>20} {:>16} {:>14}", "method", "tool mass", "max path [mm]", "max orientation [mrad]", "peak torque [N m]", "pre-act. [ms]");
+    let _ = writeln!(
+        s,
+        "{:<14} {:>10} {:>16} {:>20} {:>16} {:>14}",
+        "method", "tool mass", "max path [mm]", "max orientation [mrad]", "peak torque [N m]", "pre-act. [ms]"
+    );
     let number = |v: Option<f64>, digits: usize| match v {
         None => "-".to_owned(),
         Some(x) if x != 0.0 && x.abs() < 1e-3 => format!("{x:.2e}"),
@@ -118,8 +126,16 @@ fn plots<const M: usize>(out: &Path, path: &CirclePath, cases: &[InversionCase],
     report::plot(&out.join("path_plane.svg"), "Tool path in the circle's plane, nominal plant", ("along e1 [mm]", "along e2 [mm]"), &plane, false, true)?;
     report::plot(&out.join("path_error.svg"), "Path error, nominal plant (pre-actuation before t = 0)", ("t [s]", "path error [mm]"), &errors, true, false)?;
     if let Some(o) = nominal(cases, "noncausal").and_then(|c| c.outcome.as_ref()) {
-        let series: Vec<Series> = (0..M).map(|j| Series { name: format!("u{}", j + 1), points: o.trace.iter().map(|row| (row.t, row.u_ffw[j])).collect() }).collect();
-        report::plot(&out.join("torques.svg"), "Noncausal feedforward torques (they start before the motion at t = 0)", ("t [s]", "torque [N m]"), &series, false, false)?;
+        let series: Vec<Series> =
+            (0..M).map(|j| Series { name: format!("u{}", j + 1), points: o.trace.iter().map(|row| (row.t, row.u_ffw[j])).collect() }).collect();
+        report::plot(
+            &out.join("torques.svg"),
+            "Noncausal feedforward torques (they start before the motion at t = 0)",
+            ("t [s]", "torque [N m]"),
+            &series,
+            false,
+            false,
+        )?;
     }
     Ok(())
 }
@@ -128,6 +144,7 @@ fn plots<const M: usize>(out: &Path, path: &CirclePath, cases: &[InversionCase],
 pub fn run(experiment_path: &Path, out: &Path) -> Result<String, String> {
     let experiment = InversionExperiment::load(experiment_path)?;
     let robot = resolve(&experiment.robot).map_err(crate::demo::in_field(experiment_path, "robot"))?;
-    let flexible_joint = experiment.flexible_joint_robot.as_deref().map(resolve).transpose().map_err(crate::demo::in_field(experiment_path, "flexible_joint_robot"))?;
+    let flexible_joint =
+        experiment.flexible_joint_robot.as_deref().map(resolve).transpose().map_err(crate::demo::in_field(experiment_path, "flexible_joint_robot"))?;
     robot.visit(&Demo { experiment: &experiment, out, flexible_joint: flexible_joint.as_ref() }).map_err(|e| crate::demo::naming_the_file(experiment_path, e))
 }

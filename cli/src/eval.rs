@@ -29,9 +29,7 @@ fn check_states(file: &StatesFile, info: &RobotInfo, source: &str) -> Result<(),
     let (n, m) = (info.dofs.len(), info.motors.len());
     let mut problems = Vec::new();
     for (i, s) in file.states.iter().enumerate() {
-        for (field, values, len) in
-            [("q_a", &s.q_a, n), ("q_m", &s.q_m, m), ("v_a", &s.v_a, n), ("v_m", &s.v_m, m), ("a_a", &s.a_a, n)]
-        {
+        for (field, values, len) in [("q_a", &s.q_a, n), ("q_m", &s.q_m, m), ("v_a", &s.v_a, n), ("v_m", &s.v_m, m), ("a_a", &s.a_a, n)] {
             if values.len() != len {
                 problems.push(format!("{source}: states[{i}].{field}: expected {len} numbers, got {}", values.len()));
             } else if let Some(k) = values.iter().position(|v| !v.is_finite()) {

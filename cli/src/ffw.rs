@@ -6,8 +6,8 @@ use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
 use flexdae_sim::smoothness::rough_samples;
-use flexdae_spec::MotorLimits;
 use flexdae_solver::{Options, Solution, Startup, TrajectoryError, initial_state_at_rest, solve_trajectory};
+use flexdae_spec::MotorLimits;
 use nalgebra::SVector;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -85,7 +85,10 @@ fn write_solution<const N: usize, const M: usize>(request: &Request<'_>, t: &[f6
 fn limit_warnings<const N: usize, const M: usize>(limits: &[MotorLimits], t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> String {
     let mut text = String::new();
     for (j, limit) in limits.iter().enumerate().take(M) {
-        let checks = [("torque", "N m", limit.torque, u.iter().map(|u| u[j]).collect::<Vec<_>>()), ("speed", "rad/s", limit.speed, states.iter().map(|x| x.v_m[j]).collect())];
+        let checks = [
+            ("torque", "N m", limit.torque, u.iter().map(|u| u[j]).collect::<Vec<_>>()),
+            ("speed", "rad/s", limit.speed, states.iter().map(|x| x.v_m[j]).collect()),
+        ];
         for (what, unit, bound, values) in checks {
             let Some(bound) = bound else { continue };
             let over: Vec<usize> = (0..values.len()).filter(|&k| values[k].abs() > bound).collect();
@@ -138,7 +141,11 @@ struct Solve<'a> {
 /// The rest state at `z0`: from the given guess, or the first of a few fixed
 /// guesses that converges (the zero configuration is often singular), with a
 /// note naming the branch taken and any others those guesses reach.
-fn rest_state<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, z0: &SVector<f64, M>, guess: &Option<Vec<f64>>) -> Result<(State<N, M>, String), String> {
+fn rest_state<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    z0: &SVector<f64, M>,
+    guess: &Option<Vec<f64>>,
+) -> Result<(State<N, M>, String), String> {
     if let Some(g) = guess {
         if g.len() != N {
             return Err(format!("--initial-configuration: {} values for {N} arm DOFs", g.len()));
@@ -194,7 +201,13 @@ impl RobotVisitor for Solve<'_> {
 }
 
 /// The feedforward from the rest state `x0`: stable inversion if asked for, else causal.
-fn solve<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, request: &Request<'_>, reference: &Reference, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<String, String> {
+fn solve<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    request: &Request<'_>,
+    reference: &Reference,
+    z: &[SVector<f64, M>],
+    x0: &State<N, M>,
+) -> Result<String, String> {
     if request.noncausal.is_some() || request.preview.is_some() {
         let (order, note) = stable_inversion_order(robot, request, x0, &z[0])?;
         let summary = match (&request.noncausal, request.preview) {
@@ -218,7 +231,13 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, request: &Re
 }
 
 /// The causal feedforward, step by step from `t0`.
-fn causal<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, request: &Request<'_>, t0: f64, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<String, String> {
+fn causal<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    request: &Request<'_>,
+    t0: f64,
+    z: &[SVector<f64, M>],
+    x0: &State<N, M>,
+) -> Result<String, String> {
     let mut options = Options { startup: request.startup, ..Options::default() };
     options.newton.tolerance = request.tolerance;
     let result = solve_trajectory(robot.clone(), request.h, request.order.unwrap_or(1), *x0, t0, z, options);
@@ -301,11 +320,17 @@ fn check_decoupling<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x
 /// The BDF order of stable inversion: the one asked for, or 4 unless it
 /// makes a decaying internal mode grow at the start (then 2), with a note
 /// saying why.
-fn stable_inversion_order<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, request: &Request<'_>, x0: &State<N, M>, z0: &SVector<f64, M>) -> Result<(usize, String), String> {
+fn stable_inversion_order<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    request: &Request<'_>,
+    x0: &State<N, M>,
+    z0: &SVector<f64, M>,
+) -> Result<(usize, String), String> {
     if let Some(order) = request.order {
         return Ok((order, String::new()));
     }
-    let (order, passed_over) = resolved_order(robot, request.h, DEFAULT_INVERSION_ORDER, x0, z0).map_err(|e| format!("{}: {e}", request.reference.display()))?;
+    let (order, passed_over) =
+        resolved_order(robot, request.h, DEFAULT_INVERSION_ORDER, x0, z0).map_err(|e| format!("{}: {e}", request.reference.display()))?;
     Ok((order, passed_over.map_or_else(String::new, |e| format!("{e}; so BDF {order}: "))))
 }
 

@@ -180,7 +180,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
-        Command::Analyze { spec, configuration, out, json } => analyze::run(&analyze::Request { spec: &spec, configuration: &configuration, out: out.as_deref(), json }),
+        Command::Analyze { spec, configuration, out, json } => {
+            analyze::run(&analyze::Request { spec: &spec, configuration: &configuration, out: out.as_deref(), json })
+        }
         Command::Demo { experiment, out, parameters } => demo::run_demo(&experiment, &out, parameters.as_deref()),
         Command::DemoIndustrial { experiment, out } => demo_industrial::run(&experiment, &out),
         Command::Bench { spec, h, order, steps, repeats, export, tolerance, parameters } => {

@@ -24,9 +24,7 @@ pub fn resolve(path: &Path) -> Result<Resolved, String> {
             path.display()
         )
     })?;
-    let parameters = spec
-        .parameter_vector(info.parameter_names)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let parameters = spec.parameter_vector(info.parameter_names).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(Resolved { spec, info, parameters })
 }
 

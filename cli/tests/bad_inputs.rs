@@ -23,13 +23,29 @@ fn command_for(kind: &str, file: &str, scratch: &Path) -> Vec<String> {
     let states = scratch.join("states.json").display().to_string();
     let owned = |v: &[&str]| v.iter().map(|s| s.to_string()).collect();
     match kind {
-        "references" => owned(&["ffw", "--spec", "robot-specs/planar5dof.yaml", "--reference", file, "--h", "0.001", "--initial-configuration", "0,0.3,0", "--out", &out]),
+        "references" => {
+            owned(&["ffw", "--spec", "robot-specs/planar5dof.yaml", "--reference", file, "--h", "0.001", "--initial-configuration", "0,0.3,0", "--out", &out])
+        }
         "states" => owned(&["eval", "--spec", "robot-specs/planar5dof.yaml", "--states", file]),
         "experiments" => owned(&["demo", "--experiment", file, "--out", &out]),
         "specs" => owned(&["eval", "--spec", file, "--states", &states]),
         "parameters" => {
             let reference = scratch.join("rest.csv").display().to_string();
-            owned(&["ffw", "--spec", "robot-specs/planar5dof.yaml", "--reference", &reference, "--h", "0.001", "--initial-configuration", "0,0.3,0", "--out", &out, "--parameters", file])
+            owned(&[
+                "ffw",
+                "--spec",
+                "robot-specs/planar5dof.yaml",
+                "--reference",
+                &reference,
+                "--h",
+                "0.001",
+                "--initial-configuration",
+                "0,0.3,0",
+                "--out",
+                &out,
+                "--parameters",
+                file,
+            ])
         }
         other => panic!("no command for {other}"),
     }

@@ -15,7 +15,10 @@ fn stable_inversion_tracks_the_industrial_robot_where_causal_feedforward_fails()
     let full = std::fs::read_to_string(repo.join("experiments/industrial.yaml")).unwrap();
     let short = full
         .replace("robot: ../robot-specs/industrial6.yaml", &format!("robot: {}", repo.join("robot-specs/industrial6.yaml").display()))
-        .replace("flexible_joint_robot: ../robot-specs/industrial6_fj.yaml", &format!("flexible_joint_robot: {}", repo.join("robot-specs/industrial6_fj.yaml").display()))
+        .replace(
+            "flexible_joint_robot: ../robot-specs/industrial6_fj.yaml",
+            &format!("flexible_joint_robot: {}", repo.join("robot-specs/industrial6_fj.yaml").display()),
+        )
         .replace("radius: 0.05", "radius: 0.02")
         .replace("speed: 0.5", "speed: 0.2")
         .replace("acceleration: 5.0", "acceleration: 4.0")

@@ -75,7 +75,12 @@ fn the_noncausal_cli_is_the_library_bit_for_bit() {
     let guess = SVector::<f64, 8>::from_fn(|k, _| if Spatial3r::INFO.motors.contains(&Spatial3r::INFO.dofs[k]) { 0.3 } else { 0.0 });
     let h = 0.0005;
     let z0 = robot.output(&guess);
-    let z: Vec<SVector<f64, 3>> = (0..=300).map(|k| { let s = (k as f64 / 200.0).min(1.0); z0 + Vector3::new(0.0, 0.01, 0.005) * (s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)) }).collect();
+    let z: Vec<SVector<f64, 3>> = (0..=300)
+        .map(|k| {
+            let s = (k as f64 / 200.0).min(1.0);
+            z0 + Vector3::new(0.0, 0.01, 0.005) * (s * s * s * (10.0 - 15.0 * s + 6.0 * s * s))
+        })
+        .collect();
     write_reference(&dir.join("z.csv"), h, &z);
     let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
     let options = NoncausalOptions { post_actuation: Some(0.05), ..NoncausalOptions::default() };

@@ -13,23 +13,13 @@ fn eval(spec: &Path, states: &str) -> Output {
     let dir = scratch();
     let states_path = dir.join("states.json");
     std::fs::write(&states_path, states).unwrap();
-    Command::new(env!("CARGO_BIN_EXE_flexdae"))
-        .args(["eval", "--spec"])
-        .arg(spec)
-        .arg("--states")
-        .arg(&states_path)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_flexdae")).args(["eval", "--spec"]).arg(spec).arg("--states").arg(&states_path).output().unwrap()
 }
 
 fn scratch() -> PathBuf {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let dir = std::env::temp_dir().join(format!(
-        "flexdae-eval-{}-{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
+    let dir = std::env::temp_dir().join(format!("flexdae-eval-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }

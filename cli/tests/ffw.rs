@@ -135,11 +135,7 @@ fn spatial3r_circle(dir: &Path, steps: usize) -> Vec<Vec<f64>> {
         .output()
         .unwrap();
     assert!(bench.status.success(), "{}", String::from_utf8_lossy(&bench.stderr));
-    std::fs::read_to_string(dir.join("reference.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect()
+    std::fs::read_to_string(dir.join("reference.csv")).unwrap().lines().map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
 }
 
 /// A non-minimum-phase robot is told before any solving that no causal
@@ -205,7 +201,8 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let message = String::from_utf8_lossy(&output.stdout);
     assert!(message.contains("pre-actuation 0.1340 s") && message.contains("post-actuation 0.0500 s"), "{message}");
-    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> =
+        std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     // 0.134 s before, 0.2 s of reference, 0.05 s after, at 0.5 ms
     assert_eq!(rows.len(), 268 + 401 + 100);
     assert!((rows[0][0] + 0.134).abs() < 1e-12 && (rows[rows.len() - 1][0] - 0.25).abs() < 1e-9);
@@ -230,7 +227,8 @@ fn an_order_that_makes_internal_modes_grow_is_passed_over() {
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let message = String::from_utf8_lossy(&output.stdout);
     assert!(message.contains("at [61] Hz") && message.contains("so BDF 2: "), "{message}");
-    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> =
+        std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert!(rows.iter().flatten().all(|v| v.is_finite()));
 }
 

@@ -105,14 +105,7 @@ impl<const N: usize, const M: usize> Pieces<N, M> {
     pub fn at<R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>, z: &SVector<f64, M>) -> Self {
         let (residual, output_error) = robot.newton_residual(x, a_a, z, &Trig::of(&x.q_a));
         let slopes = robot.arm_residual_jacobians(x, a_a);
-        Self {
-            mass: robot.mass_matrix(&x.q_a),
-            damping: slopes.dv_a,
-            stiffness: slopes.dq_a,
-            dz_dq_a: robot.output_jacobian(&x.q_a),
-            residual,
-            output_error,
-        }
+        Self { mass: robot.mass_matrix(&x.q_a), damping: slopes.dv_a, stiffness: slopes.dq_a, dz_dq_a: robot.output_jacobian(&x.q_a), residual, output_error }
     }
 
     /// `dr/dq_{n-i}` for the position weight `beta / h^2`, the velocity weight

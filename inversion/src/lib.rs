@@ -27,8 +27,8 @@ use boundary::{BoundaryError, RestBoundary};
 use flexdae_model::{Model, State};
 use flexdae_solver::{InitialError, RowRoles, bdf, initial_state_at_rest};
 use horizon::Horizon;
-pub use preview::{Preview, PreviewError, PreviewSample};
 use nalgebra::SVector;
+pub use preview::{Preview, PreviewError, PreviewSample};
 use std::fmt;
 
 /// Settings of the noncausal solve.
@@ -116,10 +116,9 @@ impl fmt::Display for NoncausalError {
             Self::Input(why) => write!(f, "{why}"),
             Self::Rest(e) => write!(f, "rest state: {e}"),
             Self::Boundary(e) => write!(f, "boundary conditions: {e}"),
-            Self::UnstableCount { start, end } => write!(
-                f,
-                "the zero dynamics have {start} unstable roots at the start and {end} at the end: no stable inversion between them"
-            ),
+            Self::UnstableCount { start, end } => {
+                write!(f, "the zero dynamics have {start} unstable roots at the start and {end} at the end: no stable inversion between them")
+            }
             Self::Singular { t } => write!(f, "singular Newton matrix of the window near t = {t:.6} s"),
             Self::NotConverged { iterations, step } => {
                 write!(f, "Newton did not converge in {iterations} iterations over the window (last step {step:.3e})")

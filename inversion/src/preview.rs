@@ -330,8 +330,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let a = (1..self.beta.len()).fold(q * self.beta[0], |s, i| s + self.q[len - i] * self.beta[i]) / (h * h);
         let hist_m = (1..self.alpha.len()).fold(SVector::<f64, M>::zeros(), |s, i| s + self.q_m[len_m - i] * self.alpha[i]) / h;
         let mut x = State { q_a: q, q_m: self.q_m[len_m - 1], v_a: v, v_m: SVector::zeros() };
-        motor_positions(&self.robot, &self.roles, &mut x, &a, z, (c_v, hist_m), MAX_ITERATIONS)
-            .ok_or(StepError::NotFinite { t, what: "motor positions" })?;
+        motor_positions(&self.robot, &self.roles, &mut x, &a, z, (c_v, hist_m), MAX_ITERATIONS).ok_or(StepError::NotFinite { t, what: "motor positions" })?;
         let a_m = (1..self.alpha.len()).fold(x.v_m * self.alpha[0], |s, i| s + self.v_m[len_m - i] * self.alpha[i]) / h;
         let u = self.robot.motor_torque(&x, &a_m);
         if !u.iter().all(|v| v.is_finite()) {

@@ -85,7 +85,13 @@ fn a_small_move_matches_the_frequency_domain_inverse() {
     for k in 0..length {
         // the motors are free (a rigid rotation about the base axis): at zero
         // frequency G^-1 is the limit, taken a thousandth of a bin away
-        let f = if k == 0 { 1e-3 } else if k < length / 2 { k as f64 } else { k as f64 - length as f64 };
+        let f = if k == 0 {
+            1e-3
+        } else if k < length / 2 {
+            k as f64
+        } else {
+            k as f64 - length as f64
+        };
         let s = Complex::new(0.0, 2.0 * std::f64::consts::PI * f / (length as f64 * H));
         let pencil = mass.map(|v| Complex::new(v, 0.0)) * (s * s) + damping.map(|v| Complex::new(v, 0.0)) * s + stiffness.map(|v| Complex::new(v, 0.0));
         let solved = pencil.try_inverse().unwrap();

@@ -6,12 +6,12 @@ mod support;
 
 use flexdae_inversion::boundary::BoundaryError;
 use flexdae_inversion::{NoncausalError, NoncausalOptions, resolved_order, solve_noncausal};
-use support::{actuated_at, closed_loop_errors};
 use flexdae_model::{Model, State};
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
 use flexdae_spatial3r::Spatial3r;
 use nalgebra::{SVector, Vector3};
+use support::{actuated_at, closed_loop_errors};
 
 const H: f64 = 0.0005;
 
@@ -58,7 +58,11 @@ fn the_noncausal_feedforward_inverts_what_the_causal_one_cannot() {
 
 /// A 10 mm move of the 6-axis robot in a tilted direction in 0.2 s (C^6),
 /// tool orientation held, sampled at `h` for `seconds`.
-fn industrial_move(robot: &flexdae_industrial6::Industrial6, h: f64, seconds: f64) -> (SVector<f64, 12>, Vec<SVector<f64, 6>>, impl Fn(f64) -> SVector<f64, 6>) {
+fn industrial_move(
+    robot: &flexdae_industrial6::Industrial6,
+    h: f64,
+    seconds: f64,
+) -> (SVector<f64, 12>, Vec<SVector<f64, 6>>, impl Fn(f64) -> SVector<f64, 6>) {
     let guess = actuated_at::<flexdae_industrial6::Industrial6, 12, 6>(0.3);
     let start = robot.output(&guess);
     let step = PolynomialStep::new(0.01, 0.2, 6);

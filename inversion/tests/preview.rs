@@ -4,11 +4,11 @@
 mod support;
 
 use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
-use support::{actuated_at, closed_loop_errors};
 use flexdae_model::Model;
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_spatial3r::Spatial3r;
 use nalgebra::{SVector, Vector3};
+use support::{actuated_at, closed_loop_errors};
 
 const H: f64 = 0.0005;
 

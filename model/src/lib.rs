@@ -88,10 +88,7 @@ impl std::error::Error for ParameterError {}
 /// Check a parameter vector against a robot's names; used by generated constructors.
 pub fn check_parameters(info: &RobotInfo, values: &[f64]) -> Result<(), ParameterError> {
     if values.len() != info.parameter_names.len() {
-        return Err(ParameterError::Count {
-            expected: info.parameter_names.len(),
-            got: values.len(),
-        });
+        return Err(ParameterError::Count { expected: info.parameter_names.len(), got: values.len() });
     }
     match values.iter().zip(info.parameter_names).find(|(v, _)| !v.is_finite()) {
         Some((value, name)) => Err(ParameterError::NotFinite { name, value: *value }),
@@ -126,12 +123,7 @@ impl<const N: usize, const M: usize> State<N, M> {
 
     /// All zero: the robot at rest in its zero configuration.
     pub fn zeros() -> Self {
-        Self {
-            q_a: SVector::zeros(),
-            q_m: SVector::zeros(),
-            v_a: SVector::zeros(),
-            v_m: SVector::zeros(),
-        }
+        Self { q_a: SVector::zeros(), q_m: SVector::zeros(), v_a: SVector::zeros(), v_m: SVector::zeros() }
     }
 }
 
@@ -195,10 +187,7 @@ impl<const N: usize> Trig<N> {
         let half_square = step.component_mul(step) / 2.0;
         // cos(q - d) = cos q cos d + sin q sin d,  sin(q - d) = sin q cos d - cos q sin d
         let cos_d = half_square.map(|h| 1.0 - h);
-        Self {
-            cos: self.cos.component_mul(&cos_d) + self.sin.component_mul(step),
-            sin: self.sin.component_mul(&cos_d) - self.cos.component_mul(step),
-        }
+        Self { cos: self.cos.component_mul(&cos_d) + self.sin.component_mul(step), sin: self.sin.component_mul(&cos_d) - self.cos.component_mul(step) }
     }
 }
 
@@ -245,31 +234,13 @@ pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
     /// Arm residual `r = M_a a_a - c - g - tau_a`.
     fn arm_residual(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> SVector<f64, N>;
     /// Jacobians of [`Model::arm_residual`] with respect to the state.
-    fn arm_residual_jacobians(
-        &self,
-        x: &State<N, M>,
-        a_a: &SVector<f64, N>,
-    ) -> ResidualJacobians<N, M>;
+    fn arm_residual_jacobians(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> ResidualJacobians<N, M>;
     /// The arm residual and `Gamma(q_a) - z` in one evaluation, with `trig`
     /// the cosines and sines of `x.q_a`.
-    fn newton_residual(
-        &self,
-        x: &State<N, M>,
-        a_a: &SVector<f64, N>,
-        z: &SVector<f64, M>,
-        trig: &Trig<N>,
-    ) -> (SVector<f64, N>, SVector<f64, M>);
+    fn newton_residual(&self, x: &State<N, M>, a_a: &SVector<f64, N>, z: &SVector<f64, M>, trig: &Trig<N>) -> (SVector<f64, N>, SVector<f64, M>);
     /// Everything a feedforward Newton iteration needs, in one evaluation
     /// (`trig` as in [`Model::newton_residual`]).
-    fn newton_system(
-        &self,
-        x: &State<N, M>,
-        a_a: &SVector<f64, N>,
-        c_v: f64,
-        c_a: f64,
-        z: &SVector<f64, M>,
-        trig: &Trig<N>,
-    ) -> NewtonSystem<N, M>;
+    fn newton_system(&self, x: &State<N, M>, a_a: &SVector<f64, N>, c_v: f64, c_a: f64, z: &SVector<f64, M>, trig: &Trig<N>) -> NewtonSystem<N, M>;
     /// Motor torque `u = M_m a_m - tau_m` for motor accelerations `a_m`.
     fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M>;
     /// `M_a`, `c + g + tau_a`, `tau_m` and `M_m` in one evaluation.

@@ -10,11 +10,7 @@ use nalgebra::{DMatrix, SymmetricEigen};
 /// springs (central differences of the spring forces; exact for linear springs)
 /// and gravity. With `locked_motors` the motor coordinates are held (an ideal
 /// position loop), else they are free and the rigid-body modes appear as zeros.
-pub fn natural_frequencies<const N: usize, const M: usize, R: Model<N, M>>(
-    robot: &R,
-    x: &State<N, M>,
-    locked_motors: bool,
-) -> Vec<f64> {
+pub fn natural_frequencies<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>, locked_motors: bool) -> Vec<f64> {
     let dim = if locked_motors { N } else { N + M };
     let force = |q: &DMatrix<f64>| -> DMatrix<f64> {
         let mut y = *x;
@@ -49,11 +45,8 @@ pub fn natural_frequencies<const N: usize, const M: usize, R: Model<N, M>>(
     let Some(cholesky) = mass.cholesky() else { return Vec::new() };
     let l_inv = cholesky.l().try_inverse().unwrap_or_else(|| DMatrix::zeros(dim, dim));
     let reduced = &l_inv * stiffness * l_inv.transpose();
-    let mut frequencies: Vec<f64> = SymmetricEigen::new((&reduced + reduced.transpose()) / 2.0)
-        .eigenvalues
-        .iter()
-        .map(|w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
-        .collect();
+    let mut frequencies: Vec<f64> =
+        SymmetricEigen::new((&reduced + reduced.transpose()) / 2.0).eigenvalues.iter().map(|w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect();
     frequencies.sort_by(f64::total_cmp);
     frequencies
 }

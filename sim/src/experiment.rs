@@ -147,23 +147,14 @@ impl Experiment {
     /// The start configuration guess, the circle through its tool point and
     /// the output map: what every run of the experiment starts from. The error
     /// names the field whose length does not fit the robot.
-    pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(
-        &self,
-        robot: &R,
-    ) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
+    pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(&self, robot: &R) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
         circle_from_start(robot, &self.initial_configuration, &self.path, self.profile()?)
     }
 
     /// The path angle profile.
     pub fn profile(&self) -> Result<SnapProfile, String> {
         let p = &self.path;
-        SnapProfile::new(
-            2.0 * std::f64::consts::PI * p.turns,
-            p.speed / p.radius,
-            p.acceleration / p.radius,
-            p.ramp_time,
-        )
-        .map_err(|e| format!("path: {e}"))
+        SnapProfile::new(2.0 * std::f64::consts::PI * p.turns, p.speed / p.radius, p.acceleration / p.radius, p.ramp_time).map_err(|e| format!("path: {e}"))
     }
 }
 
@@ -257,11 +248,7 @@ where
     }
     let (guess, path, map) = experiment.setup(&models.robot)?;
     // the flexible-joint model's DOFs are the robot's actuated ones
-    let motor_dofs: Vec<usize> = R::INFO
-        .motors
-        .iter()
-        .map(|m| R::INFO.dofs.iter().position(|d| d == m).expect("motors are DOFs"))
-        .collect();
+    let motor_dofs: Vec<usize> = R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m).expect("motors are DOFs")).collect();
     let fj_guess = SVector::<f64, NJ>::from_fn(|i, _| motor_dofs.get(i).map_or(0.0, |&k| guess[k]));
     let motion_end = path.duration();
     let mass_index = R::INFO
@@ -304,16 +291,8 @@ where
                 let mut params = models.robot.parameters().to_vec();
                 params[mass_index] += delta;
                 let plant = R::from_parameters(&params).map_err(|e| e.to_string())?;
-                let setup = LoopSetup {
-                    h,
-                    pid: Some(&gains),
-                    motion_end,
-                    points: experiment.points_per_sample,
-                    accuracy: Accuracy::default(),
-                    start: 0.0,
-                };
-                let outcome = closed_loop(plant, &guess, &path, &map, &refs, &setup)
-                    .map_err(|e| format!("{} h={h} tool {delta:+} kg: {e}", method.name()))?;
+                let setup = LoopSetup { h, pid: Some(&gains), motion_end, points: experiment.points_per_sample, accuracy: Accuracy::default(), start: 0.0 };
+                let outcome = closed_loop(plant, &guess, &path, &map, &refs, &setup).map_err(|e| format!("{} h={h} tool {delta:+} kg: {e}", method.name()))?;
                 let result = CaseResult {
                     method: method.name(),
                     h,

@@ -75,11 +75,7 @@ impl Hold {
 
 /// `(M_m (v_m,n+1 - v_m,n) - int_{t_n}^{t_n+1} tau_m dt) / h`, the integral by the
 /// four-point rule `h (-f_n-1 + 13 f_n + 13 f_n+1 - f_n+2) / 24`.
-fn impulse_averages<const N: usize, const M: usize, R: Model<N, M>>(
-    robot: &R,
-    h: f64,
-    states: &[State<N, M>],
-) -> Vec<SVector<f64, M>> {
+fn impulse_averages<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, h: f64, states: &[State<N, M>]) -> Vec<SVector<f64, M>> {
     let tau: Vec<SVector<f64, M>> = states.iter().map(|x| robot.spring_forces(x).1).collect();
     let m_m: Vec<SVector<f64, M>> = states.iter().map(|x| robot.dynamics_terms(x).m_m).collect();
     let tau_at = |k: isize| clamped(&tau, k);
@@ -101,7 +97,15 @@ mod tests {
     /// Simpson's rule over `[a, b]` with `n` (even) intervals.
     fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
         let h = (b - a) / n as f64;
-        let weight = |i: usize| if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+        let weight = |i: usize| {
+            if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            }
+        };
         (0..=n).map(|i| weight(i) * f(a + i as f64 * h)).sum::<f64>() * h / 3.0
     }
 

@@ -186,7 +186,8 @@ where
                     let mut params = robot.parameters().to_vec();
                     params[mass_index] *= factor;
                     let plant = R::from_parameters(&params).map_err(|e| e.to_string())?;
-                    let setup = LoopSetup { h, pid: Some(&gains), motion_end, points: experiment.points_per_sample, accuracy: Accuracy::default(), start: ffw.start };
+                    let setup =
+                        LoopSetup { h, pid: Some(&gains), motion_end, points: experiment.points_per_sample, accuracy: Accuracy::default(), start: ffw.start };
                     let outcome = closed_loop(plant, &guess, &path, &map, &ffw.references, &setup).map_err(|e| format!("{method}: {e}"))?;
                     let peak = ffw.references.held.iter().map(|u| u.amax()).fold(0.0, f64::max);
                     InversionCase {
@@ -217,13 +218,23 @@ where
     Ok((path, cases))
 }
 
-fn noncausal<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &InversionExperiment, z: &[SVector<f64, M>], guess: &SVector<f64, N>) -> Result<Feedforward<M>, String> {
+fn noncausal<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    e: &InversionExperiment,
+    z: &[SVector<f64, M>],
+    guess: &SVector<f64, N>,
+) -> Result<Feedforward<M>, String> {
     let options = NoncausalOptions { post_actuation: Some(0.0), ..NoncausalOptions::default() };
     let solution = solve_noncausal(robot, e.h, e.order, z, guess, &options).map_err(|err| err.to_string())?;
     Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: solution.t[0] })
 }
 
-fn preview<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &InversionExperiment, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, String> {
+fn preview<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    e: &InversionExperiment,
+    z: &[SVector<f64, M>],
+    x0: &State<N, M>,
+) -> Result<Feedforward<M>, String> {
     let probe = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], 0.0, None).map_err(|err| err.to_string())?;
     let p = probe.preview();
     let start = 0.0 - p as f64 * e.h;
@@ -237,9 +248,13 @@ fn preview<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &Invers
     Ok(Feedforward { references: references(robot, e.h, u, &states), start })
 }
 
-fn causal<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, e: &InversionExperiment, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, String> {
-    let solution = solve_trajectory(robot.clone(), e.h, e.order, *x0, 0.0, z, Options::default())
-        .map_err(|err| err.to_string())?;
+fn causal<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    e: &InversionExperiment,
+    z: &[SVector<f64, M>],
+    x0: &State<N, M>,
+) -> Result<Feedforward<M>, String> {
+    let solution = solve_trajectory(robot.clone(), e.h, e.order, *x0, 0.0, z, Options::default()).map_err(|err| err.to_string())?;
     Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: 0.0 })
 }
 
@@ -262,13 +277,10 @@ where
     if MJ != M || J::INFO.motors != R::INFO.motors {
         return Err(format!("the flexible-joint model's motors {:?} are not the robot's {:?}", J::INFO.motors, R::INFO.motors));
     }
-    let fj_guess = SVector::<f64, NJ>::from_fn(|i, _| {
-        R::INFO.dofs.iter().position(|d| Some(d) == J::INFO.dofs.get(i)).map_or(0.0, |k| guess[k])
-    });
+    let fj_guess = SVector::<f64, NJ>::from_fn(|i, _| R::INFO.dofs.iter().position(|d| Some(d) == J::INFO.dofs.get(i)).map_or(0.0, |k| guess[k]));
     let zj: Vec<SVector<f64, MJ>> = z.iter().map(recast).collect();
     let x0 = initial_state_at_rest(fj, &zj[0], &fj_guess).map_err(|err| err.to_string())?;
-    let solution = solve_trajectory(fj.clone(), e.h, e.order, x0, 0.0, &zj, Options::default())
-        .map_err(|err| err.to_string())?;
+    let solution = solve_trajectory(fj.clone(), e.h, e.order, x0, 0.0, &zj, Options::default()).map_err(|err| err.to_string())?;
     let held = Hold::Corrected.staircase(fj, e.h, &solution.u, &solution.states);
     let references = References {
         held: held.iter().map(recast).collect(),

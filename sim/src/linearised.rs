@@ -42,7 +42,8 @@ const MAX_ITERATIONS: usize = 50;
 /// the motors): every other arm DOF and every motor at its static deflection
 /// under the springs and gravity, by Newton on the arm residual.
 pub fn rest_state_at<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, actuated: &SVector<f64, M>) -> Result<State<N, M>, String> {
-    let motor_dof: Vec<usize> = R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m)).collect::<Option<_>>().ok_or("the robot's motors name no DOF")?;
+    let motor_dof: Vec<usize> =
+        R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m)).collect::<Option<_>>().ok_or("the robot's motors name no DOF")?;
     let free: Vec<usize> = (0..N).filter(|k| !motor_dof.contains(k)).collect();
     let mut x = State::<N, M>::zeros();
     for (j, &k) in motor_dof.iter().enumerate() {

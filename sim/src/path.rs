@@ -21,13 +21,7 @@ pub struct CirclePath {
 impl CirclePath {
     /// The circle through `start`, heading along `heading`, turning toward
     /// `toward_centre` (both directions are made orthonormal).
-    pub fn through(
-        start: Vector3<f64>,
-        toward_centre: Vector3<f64>,
-        heading: Vector3<f64>,
-        radius: f64,
-        angle: impl Motion + Send + Sync + 'static,
-    ) -> Self {
+    pub fn through(start: Vector3<f64>, toward_centre: Vector3<f64>, heading: Vector3<f64>, radius: f64, angle: impl Motion + Send + Sync + 'static) -> Self {
         let e1 = -toward_centre.normalize();
         let e2 = (heading - e1 * heading.dot(&e1)).normalize();
         Self { centre: start - e1 * radius, e1, e2, radius, angle: Box::new(angle) }
@@ -37,13 +31,8 @@ impl CirclePath {
     pub fn at(&self, t: f64) -> [Vector3<f64>; 5] {
         let [q, q1, q2, q3, q4] = self.angle.at(t);
         // z = r e^{iQ}: z^(k) = P_k z with P_{k+1} = P_k' + i Q' P_k
-        let p = [
-            (1.0, 0.0),
-            (0.0, q1),
-            (-q1 * q1, q2),
-            (-3.0 * q1 * q2, q3 - q1.powi(3)),
-            (q1.powi(4) - 4.0 * q1 * q3 - 3.0 * q2 * q2, q4 - 6.0 * q1 * q1 * q2),
-        ];
+        let p =
+            [(1.0, 0.0), (0.0, q1), (-q1 * q1, q2), (-3.0 * q1 * q2, q3 - q1.powi(3)), (q1.powi(4) - 4.0 * q1 * q3 - 3.0 * q2 * q2, q4 - 6.0 * q1 * q1 * q2)];
         let (c, s) = (q.cos(), q.sin());
         let mut out = [Vector3::zeros(); 5];
         for (k, (re, im)) in p.into_iter().enumerate() {

@@ -52,10 +52,7 @@ pub fn accelerations<const N: usize, const M: usize, R: Model<N, M>>(
 }
 
 fn pack<const N: usize, const M: usize>(x: &State<N, M>) -> DVector<f64> {
-    DVector::from_iterator(
-        2 * (N + M),
-        x.q_a.iter().chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()).copied(),
-    )
+    DVector::from_iterator(2 * (N + M), x.q_a.iter().chain(x.q_m.iter()).chain(x.v_a.iter()).chain(x.v_m.iter()).copied())
 }
 
 fn unpack<const N: usize, const M: usize>(y: &DVector<f64>) -> State<N, M> {
@@ -76,8 +73,7 @@ struct Held<'a, R, const N: usize, const M: usize> {
 impl<R: Model<N, M>, const N: usize, const M: usize> System<f64, DVector<f64>> for Held<'_, R, N, M> {
     fn system(&self, _t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
         let x: State<N, M> = unpack(y);
-        let (a_a, a_m) = accelerations(self.robot, &x, &self.u)
-            .unwrap_or((SVector::repeat(f64::NAN), SVector::repeat(f64::NAN)));
+        let (a_a, a_m) = accelerations(self.robot, &x, &self.u).unwrap_or((SVector::repeat(f64::NAN), SVector::repeat(f64::NAN)));
         let d = dy.as_mut_slice();
         d[..N].copy_from_slice(x.v_a.as_slice());
         d[N..N + M].copy_from_slice(x.v_m.as_slice());
@@ -133,8 +129,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Plant<R, N, M> {
         let mut out = Vec::with_capacity(points);
         for k in 1..=points {
             let target = self.t + dx * k as f64;
-            let i = ts.iter().position(|t| (t - target).abs() <= 1e-9 * duration.max(1e-300) + 1e-15)
-                .ok_or_else(|| fail(format!("no output at t = {target}")))?;
+            let i =
+                ts.iter().position(|t| (t - target).abs() <= 1e-9 * duration.max(1e-300) + 1e-15).ok_or_else(|| fail(format!("no output at t = {target}")))?;
             let x: State<N, M> = unpack(&ys[i]);
             if !x.q_a.iter().chain(x.v_a.iter()).all(|v| v.is_finite()) {
                 return Err(fail("state is not finite".into()));

@@ -110,10 +110,7 @@ impl fmt::Display for ProfileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::NotPositive(what, v) => write!(f, "{what} must be positive and finite (got {v})"),
-            Self::TooShort { distance, needed } => write!(
-                f,
-                "distance {distance} is shorter than the {needed} that accelerating to the speed and back needs"
-            ),
+            Self::TooShort { distance, needed } => write!(f, "distance {distance} is shorter than the {needed} that accelerating to the speed and back needs"),
         }
     }
 }
@@ -166,7 +163,6 @@ impl SnapProfile {
         }
         Ok(Self { segments, starts, distance })
     }
-
 }
 
 impl Motion for SnapProfile {

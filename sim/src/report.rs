@@ -146,7 +146,8 @@ fn tick(v: f64, log: bool) -> String {
     }
 }
 
-const COLOURS: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(23, 190, 207)];
+const COLOURS: [RGBColor; 6] =
+    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(23, 190, 207)];
 
 fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, axes: (&str, &str), series: &[Series], log: bool, equal: bool) -> Result<(), String>
 where
@@ -208,18 +209,17 @@ pub fn plot(path: &Path, title: &str, axes: (&str, &str), series: &[Series], log
 /// Fig. 6: the path angle and its derivatives, each scaled to its peak.
 pub fn path_angle_series(path: &CirclePath, end: f64) -> Vec<Series> {
     let n = 2000;
-    let samples: Vec<(f64, [f64; 5])> = (0..=n).map(|i| {
-        let t = end * i as f64 / n as f64;
-        (t, path.angle.at(t))
-    }).collect();
+    let samples: Vec<(f64, [f64; 5])> = (0..=n)
+        .map(|i| {
+            let t = end * i as f64 / n as f64;
+            (t, path.angle.at(t))
+        })
+        .collect();
     let names = ["Q", "Q'", "Q''", "Q'''", "Q''''"];
     (0..5)
         .map(|k| {
             let peak = samples.iter().map(|(_, s)| s[k].abs()).fold(0.0, f64::max).max(1e-300);
-            Series {
-                name: format!("{} / {:.3e}", names[k], peak),
-                points: samples.iter().map(|(t, s)| (*t, s[k] / peak)).collect(),
-            }
+            Series { name: format!("{} / {:.3e}", names[k], peak), points: samples.iter().map(|(t, s)| (*t, s[k] / peak)).collect() }
         })
         .collect()
 }

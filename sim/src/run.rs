@@ -72,12 +72,7 @@ pub fn dae_references_with<F: Model<N, M>, const N: usize, const M: usize>(
     let x0 = initial_state_at_rest(&robot, &z[0], guess).map_err(|e| format!("initial state: {e}"))?;
     let check = robot.clone();
     let solution = solve_trajectory(robot, h, order, x0, 0.0, z, options).map_err(|e| e.to_string())?;
-    let max_constraint_residual = solution
-        .states
-        .iter()
-        .zip(z)
-        .map(|(x, zk)| (check.output(&x.q_a) - zk).amax())
-        .fold(0.0, f64::max);
+    let max_constraint_residual = solution.states.iter().zip(z).map(|(x, zk)| (check.output(&x.q_a) - zk).amax()).fold(0.0, f64::max);
     let steps = solution.iterations.len().saturating_sub(1).max(1);
     let references = References {
         held: hold.staircase(&check, h, &solution.u, &solution.states),

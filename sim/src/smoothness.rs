@@ -64,7 +64,12 @@ mod tests {
     fn circle(h: f64) -> Vec<Vector2<f64>> {
         let profile = SnapProfile::new(2.0 * std::f64::consts::PI, 20.0, 600.0, 1.0 / 30.0).unwrap();
         let path = CirclePath::through(Vector3::new(2.2, 0.0, 0.3), Vector3::new(-1.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1.0), 0.025, profile);
-        (0..(0.9 / h) as usize).map(|k| { let p = path.at(k as f64 * h)[0]; Vector2::new(p.x, p.z) }).collect()
+        (0..(0.9 / h) as usize)
+            .map(|k| {
+                let p = path.at(k as f64 * h)[0];
+                Vector2::new(p.x, p.z)
+            })
+            .collect()
     }
 
     #[test]

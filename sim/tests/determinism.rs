@@ -21,10 +21,7 @@ fn the_batch_is_bit_identical_across_thread_counts() {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let solutions = pool.install(|| solve_batch::<Planar5dof, 3, 2>(&jobs, 4, &x0, &reference));
-        solutions
-            .into_iter()
-            .map(|s| s.unwrap().u.iter().flat_map(|u| u.iter().map(|v| v.to_bits())).collect::<Vec<u64>>())
-            .collect::<Vec<_>>()
+        solutions.into_iter().map(|s| s.unwrap().u.iter().flat_map(|u| u.iter().map(|v| v.to_bits())).collect::<Vec<u64>>()).collect::<Vec<_>>()
     };
     let one = run(1);
     assert_eq!(one, run(2), "one thread and two differ");

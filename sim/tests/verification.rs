@@ -271,11 +271,8 @@ fn the_elastic_dof_rings_at_the_zero_dynamics_pole_after_the_motion() {
         }
     }
     // frequency from the upward zero crossings, decay from the peaks
-    let crossings: Vec<f64> = ringing
-        .windows(2)
-        .filter(|w| w[0].1 < 0.0 && w[1].1 >= 0.0)
-        .map(|w| w[0].0 + (w[1].0 - w[0].0) * w[0].1 / (w[0].1 - w[1].1))
-        .collect();
+    let crossings: Vec<f64> =
+        ringing.windows(2).filter(|w| w[0].1 < 0.0 && w[1].1 >= 0.0).map(|w| w[0].0 + (w[1].0 - w[0].0) * w[0].1 / (w[0].1 - w[1].1)).collect();
     let periods = (crossings.len() - 1) as f64;
     let frequency = periods / (crossings[crossings.len() - 1] - crossings[0]);
     let peak = |from: f64, to: f64| ringing.iter().filter(|(t, _)| (from..to).contains(t)).map(|(_, q)| q.abs()).fold(0.0, f64::max);

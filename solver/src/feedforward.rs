@@ -28,10 +28,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Self {
-            newton: NewtonSettings { tolerance: 0.0, max_iterations: 12, max_step: 0.5, refresh_contraction: 0.1 },
-            startup: Startup::AtRest,
-        }
+        Self { newton: NewtonSettings { tolerance: 0.0, max_iterations: 12, max_step: 0.5, refresh_contraction: 0.1 }, startup: Startup::AtRest }
     }
 }
 
@@ -82,10 +79,9 @@ impl StepError {
 impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::NotConverged { t, iterations, residual } => write!(
-                f,
-                "t = {t:.6} s: Newton did not converge in {iterations} iterations (residual {residual:.3e})"
-            ),
+            Self::NotConverged { t, iterations, residual } => {
+                write!(f, "t = {t:.6} s: Newton did not converge in {iterations} iterations (residual {residual:.3e})")
+            }
             Self::Singular { t } => write!(f, "t = {t:.6} s: singular Newton matrix (reference out of reach?)"),
             Self::NotFinite { t, what } => write!(f, "t = {t:.6} s: {what} is not finite"),
         }
@@ -279,13 +275,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             hv_m += x.v_m * a;
         }
         let (h, a0) = (self.h, alpha[0]);
-        let affine = Affine {
-            c_v: a0 / h,
-            c_a: (a0 / h) * (a0 / h),
-            b_v: hq_a / h,
-            b_a: (hq_a * (a0 / h) + hv_a) / h,
-            b_vm: hq_m / h,
-        };
+        let affine = Affine { c_v: a0 / h, c_a: (a0 / h) * (a0 / h), b_v: hq_a / h, b_a: (hq_a * (a0 / h) + hv_a) / h, b_vm: hq_m / h };
 
         // predictor: the polynomial through the last positions
         let (degree, tried) = self.predictor.pair(self.history.len);
@@ -401,8 +391,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         let start = z0[0] - z0[1] * (run_in / 2.0);
         let reference = run_in_polynomial(&start, z0, run_in);
         let x0 = crate::initial_state_at_rest(&robot, &start, guess).map_err(MovingStartError::Rest)?;
-        let mut ffw = Self::new(robot, h, order, x0, t0 - run_in, Options { startup: Startup::AtRest, ..options })
-            .map_err(MovingStartError::Setup)?;
+        let mut ffw = Self::new(robot, h, order, x0, t0 - run_in, Options { startup: Startup::AtRest, ..options }).map_err(MovingStartError::Setup)?;
         let steps = steps as usize;
         for k in 1..=steps {
             let z = if k == steps { z0[0] } else { reference(k as f64 / steps as f64) };

@@ -104,8 +104,7 @@ impl Checker {
     fn vector3(&mut self, node: &Yaml, path: &str) -> Option<[f64; 3]> {
         match node {
             Yaml::Array(items) if items.len() == 3 => {
-                let v: Vec<Option<f64>> =
-                    items.iter().enumerate().map(|(i, x)| self.number(x, &format!("{path}[{i}]"), None)).collect();
+                let v: Vec<Option<f64>> = items.iter().enumerate().map(|(i, x)| self.number(x, &format!("{path}[{i}]"), None)).collect();
                 Some([v[0]?, v[1]?, v[2]?])
             }
             _ => {
@@ -132,12 +131,8 @@ impl Checker {
     fn named(&mut self, node: &Yaml, path: &str, pattern: &str, first_lower_only: bool) -> Option<String> {
         let s = self.string(node, path, None)?;
         let mut chars = s.chars();
-        let first_ok = chars.next().is_some_and(|c| {
-            if first_lower_only { c.is_ascii_lowercase() } else { c.is_ascii_alphabetic() }
-        });
-        let rest_ok = chars.all(|c| {
-            c == '_' || c.is_ascii_digit() || if first_lower_only { c.is_ascii_lowercase() } else { c.is_ascii_alphabetic() }
-        });
+        let first_ok = chars.next().is_some_and(|c| if first_lower_only { c.is_ascii_lowercase() } else { c.is_ascii_alphabetic() });
+        let rest_ok = chars.all(|c| c == '_' || c.is_ascii_digit() || if first_lower_only { c.is_ascii_lowercase() } else { c.is_ascii_alphabetic() });
         if first_ok && rest_ok {
             Some(s)
         } else {
@@ -165,9 +160,7 @@ impl Checker {
             return None;
         }
         if xx + yy < zz - tol || xx + zz < yy - tol || yy + zz < xx - tol {
-            self.warnings.push(format!(
-                "{path}: principal moments violate the triangle inequality (fine for a planar model that only uses one of them)"
-            ));
+            self.warnings.push(format!("{path}: principal moments violate the triangle inequality (fine for a planar model that only uses one of them)"));
         }
         Some(j)
     }
@@ -204,22 +197,17 @@ impl Checker {
         let map = self.mapping(node, path, &["axis", "kind", "stiffness", "damping"], &["motor"])?;
         let axis = get(&map, "axis").and_then(|v| self.string(v, &format!("{path}.axis"), Some(&AXES)));
         let kind = get(&map, "kind").and_then(|v| {
-            self.string(v, &format!("{path}.kind"), Some(&["actuated", "elastic"])).map(|k| {
-                if k == "actuated" { DofKind::Actuated } else { DofKind::Elastic }
-            })
+            self.string(v, &format!("{path}.kind"), Some(&["actuated", "elastic"])).map(|k| if k == "actuated" { DofKind::Actuated } else { DofKind::Elastic })
         });
         let spring = get(&map, "stiffness").and_then(|v| self.spring(v, &format!("{path}.stiffness")));
         let damping = get(&map, "damping").and_then(|v| self.number(v, &format!("{path}.damping"), Some((0.0, false))));
         let (mut motor_inertia, mut motor_limits) = (None, MotorLimits::default());
         match (kind, get(&map, "motor")) {
-            (Some(DofKind::Actuated), None) => {
-                self.fail(&format!("{path}.motor"), "missing field (an actuated DOF needs motor: {inertia: ...})")
-            }
+            (Some(DofKind::Actuated), None) => self.fail(&format!("{path}.motor"), "missing field (an actuated DOF needs motor: {inertia: ...})"),
             (Some(DofKind::Actuated), Some(motor)) => {
                 let where_ = format!("{path}.motor");
                 if let Some(m) = self.mapping(motor, &where_, &["inertia"], &["torque_limit", "speed_limit"]) {
-                    motor_inertia = get(&m, "inertia")
-                        .and_then(|v| self.number(v, &format!("{where_}.inertia"), Some((0.0, true))));
+                    motor_inertia = get(&m, "inertia").and_then(|v| self.number(v, &format!("{where_}.inertia"), Some((0.0, true))));
                     let mut limit = |key: &str| get(&m, key).and_then(|v| self.number(v, &format!("{where_}.{key}"), Some((0.0, true))));
                     motor_limits = MotorLimits { torque: limit("torque_limit"), speed: limit("speed_limit") };
                 }
@@ -285,8 +273,7 @@ fn check_robot(ck: &mut Checker, doc: &Yaml) -> Option<RobotSpec> {
     if let Some(node) = get(&root, "bodies") {
         match node {
             Yaml::Array(items) if !items.is_empty() => {
-                let checked: Vec<Option<Body>> =
-                    items.iter().enumerate().map(|(i, b)| ck.body(b, &format!("bodies[{i}]"))).collect();
+                let checked: Vec<Option<Body>> = items.iter().enumerate().map(|(i, b)| ck.body(b, &format!("bodies[{i}]"))).collect();
                 let names: Vec<&str> = checked.iter().flatten().map(|b| b.name.as_str()).collect();
                 let mut unique = names.clone();
                 unique.sort_unstable();
@@ -323,11 +310,8 @@ fn check_robot(ck: &mut Checker, doc: &Yaml) -> Option<RobotSpec> {
         if let Some(node) = get(&tool, "outputs") {
             match node {
                 Yaml::Array(items) if !items.is_empty() => {
-                    let checked: Vec<Option<String>> = items
-                        .iter()
-                        .enumerate()
-                        .map(|(i, o)| ck.string(o, &format!("tool.outputs[{i}]"), Some(&OUTPUT_NAMES)))
-                        .collect();
+                    let checked: Vec<Option<String>> =
+                        items.iter().enumerate().map(|(i, o)| ck.string(o, &format!("tool.outputs[{i}]"), Some(&OUTPUT_NAMES))).collect();
                     for o in OUTPUT_NAMES {
                         if checked.iter().flatten().filter(|c| c.as_str() == o).count() > 1 {
                             ck.fail("tool.outputs", format!("duplicate output '{o}'"));
@@ -342,10 +326,7 @@ fn check_robot(ck: &mut Checker, doc: &Yaml) -> Option<RobotSpec> {
     if let (Some(outs), Some(list)) = (&outputs, &bodies) {
         let motors = list.iter().flat_map(|b| &b.joint).filter(|d| d.kind == DofKind::Actuated).count();
         if outs.len() != motors {
-            ck.fail(
-                "tool.outputs",
-                format!("{} outputs but {motors} actuated DOFs; the numbers must be equal", outs.len()),
-            );
+            ck.fail("tool.outputs", format!("{} outputs but {motors} actuated DOFs; the numbers must be equal", outs.len()));
         }
     }
     Some(RobotSpec {

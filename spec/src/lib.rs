@@ -191,8 +191,7 @@ impl RobotSpec {
 
     /// Runtime parameters in canonical order with the spec's values.
     pub fn parameters(&self) -> Vec<(String, f64)> {
-        let mut p: Vec<(String, f64)> =
-            XYZ.iter().zip(self.gravity).map(|(a, v)| (format!("gravity.{a}"), v)).collect();
+        let mut p: Vec<(String, f64)> = XYZ.iter().zip(self.gravity).map(|(a, v)| (format!("gravity.{a}"), v)).collect();
         for b in &self.bodies {
             let n = &b.name;
             p.push((format!("{n}.mass"), b.mass));
@@ -234,15 +233,7 @@ impl RobotSpec {
     /// `parameter_names`); an error names what is missing.
     pub fn parameter_vector(&self, names: &[&str]) -> Result<Vec<f64>, String> {
         let own = self.parameters();
-        names
-            .iter()
-            .map(|n| {
-                own.iter()
-                    .find(|(m, _)| m == n)
-                    .map(|(_, v)| *v)
-                    .ok_or_else(|| format!("the spec has no parameter {n}"))
-            })
-            .collect()
+        names.iter().map(|n| own.iter().find(|(m, _)| m == n).map(|(_, v)| *v).ok_or_else(|| format!("the spec has no parameter {n}"))).collect()
     }
 }
 
@@ -301,12 +292,7 @@ pub fn parse(text: &str, source: &str) -> Result<RobotSpec, SpecError> {
     }
     let docs = yaml_rust2::YamlLoader::load_from_str(text).map_err(|e| SpecError {
         source: source.to_owned(),
-        problems: vec![format!(
-            "line {}, column {}: invalid YAML: {}",
-            e.marker().line(),
-            e.marker().col() + 1,
-            e.info()
-        )],
+        problems: vec![format!("line {}, column {}: invalid YAML: {}", e.marker().line(), e.marker().col() + 1, e.info())],
     })?;
     match docs.as_slice() {
         [doc] => validate(doc, source),
@@ -320,11 +306,11 @@ pub fn load(path: &Path) -> Result<RobotSpec, SpecError> {
     let source = path.display().to_string();
     let size = std::fs::metadata(path).map_or(0, |m| m.len());
     if size > MAX_SPEC_BYTES {
-        return Err(SpecError { source, problems: vec![format!("file of {size} bytes: a spec is a few kB, and more than {MAX_SPEC_BYTES} is refused unread")] });
+        return Err(SpecError {
+            source,
+            problems: vec![format!("file of {size} bytes: a spec is a few kB, and more than {MAX_SPEC_BYTES} is refused unread")],
+        });
     }
-    let text = std::fs::read_to_string(path).map_err(|e| SpecError {
-        source: source.clone(),
-        problems: vec![format!("cannot read file: {e}")],
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|e| SpecError { source: source.clone(), problems: vec![format!("cannot read file: {e}")] })?;
     parse(&text, &source)
 }

@@ -127,28 +127,17 @@ fn operation<T: serde::de::DeserializeOwned>(op: &str, kind: &str) -> Result<T, 
 impl Function {
     /// The instruction list, decoded and checked against the declared shapes.
     pub fn decode(&self) -> Result<Vec<Instruction>, String> {
-        self.instructions
-            .iter()
-            .enumerate()
-            .map(|(k, raw)| self.decode_one(raw).map_err(|e| format!("{}: instruction {k}: {e}", self.name)))
-            .collect()
+        self.instructions.iter().enumerate().map(|(k, raw)| self.decode_one(raw).map_err(|e| format!("{}: instruction {k}: {e}", self.name))).collect()
     }
 
     fn decode_one(&self, raw: &[serde_json::Value]) -> Result<Instruction, String> {
         let op = raw.first().and_then(|v| v.as_str()).ok_or("no operation name")?;
         let int = |i: usize| -> Result<usize, String> {
-            raw.get(i)
-                .and_then(|v| v.as_u64())
-                .map(|v| v as usize)
-                .ok_or_else(|| format!("operand {i} of '{op}' is not an index"))
+            raw.get(i).and_then(|v| v.as_u64()).map(|v| v as usize).ok_or_else(|| format!("operand {i} of '{op}' is not an index"))
         };
         let slot = |i: usize| -> Result<usize, String> {
             let w = int(i)?;
-            if w < self.work_size {
-                Ok(w)
-            } else {
-                Err(format!("work slot {w} out of range {}", self.work_size))
-            }
+            if w < self.work_size { Ok(w) } else { Err(format!("work slot {w} out of range {}", self.work_size)) }
         };
         let instruction = match (op, raw.len()) {
             ("input", 4) => {
@@ -161,9 +150,7 @@ impl Function {
             ("output", 4) => {
                 let (output, nonzero) = (int(1)?, int(2)?);
                 match self.outputs.get(output) {
-                    Some(o) if nonzero < o.nonzeros.len() => {
-                        Instruction::Output { output, nonzero, w: slot(3)? }
-                    }
+                    Some(o) if nonzero < o.nonzeros.len() => Instruction::Output { output, nonzero, w: slot(3)? },
                     _ => return Err(format!("output {output} non-zero {nonzero} out of range")),
                 }
             }

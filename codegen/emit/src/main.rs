@@ -70,8 +70,7 @@ fn registry_entries(out: &Path) -> Result<Vec<Entry>, String> {
 fn run() -> Result<(), String> {
     let (ir_path, out) = parse_args()?;
     let text = fs::read_to_string(&ir_path).map_err(|e| format!("{}: {e}", ir_path.display()))?;
-    let doc: ir::Document =
-        serde_json::from_str(&text).map_err(|e| format!("{}: not a model IR: {e}", ir_path.display()))?;
+    let doc: ir::Document = serde_json::from_str(&text).map_err(|e| format!("{}: not a model IR: {e}", ir_path.display()))?;
     if doc.format != ir::FORMAT {
         return Err(format!("{}: format '{}', expected '{}'", ir_path.display(), doc.format, ir::FORMAT));
     }
@@ -86,20 +85,10 @@ fn run() -> Result<(), String> {
     write_crate(&out.join(&robot.name), &files)?;
 
     let entries = registry_entries(&out)?;
-    let registry = [
-        ("Cargo.toml", robot_crate::registry_cargo_toml(&entries)),
-        ("src/lib.rs", robot_crate::registry_lib_rs(&entries)?),
-    ];
+    let registry = [("Cargo.toml", robot_crate::registry_cargo_toml(&entries)), ("src/lib.rs", robot_crate::registry_lib_rs(&entries)?)];
     write_crate(&out.join(REGISTRY_DIR), &registry)?;
     let lines: usize = files.iter().map(|(_, f)| f.lines().count()).sum();
-    println!(
-        "{}: wrote {}/{} ({lines} lines, {} functions), registry of {} robots",
-        robot.name,
-        out.display(),
-        robot.name,
-        doc.functions.len(),
-        entries.len()
-    );
+    println!("{}: wrote {}/{} ({lines} lines, {} functions), registry of {} robots", robot.name, out.display(), robot.name, doc.functions.len(), entries.len());
     Ok(())
 }
 

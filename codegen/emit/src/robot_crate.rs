@@ -55,8 +55,7 @@ fn banner(robot: &Robot) -> String {
 }
 
 fn format_file(tokens: TokenStream, what: &str) -> Result<String, String> {
-    let file: syn::File =
-        syn::parse2(tokens).map_err(|e| format!("{what}: emitted code does not parse: {e}"))?;
+    let file: syn::File = syn::parse2(tokens).map_err(|e| format!("{what}: emitted code does not parse: {e}"))?;
     Ok(prettyplease::unparse(&file))
 }
 
@@ -98,8 +97,7 @@ fn str_list(items: &[String]) -> TokenStream {
 
 /// `src/functions.rs`: every IR function as straight-line code.
 pub fn functions_rs(doc: &Document) -> Result<String, String> {
-    let missing: Vec<&str> =
-        REQUIRED.iter().copied().filter(|r| !doc.functions.iter().any(|f| f.name == *r)).collect();
+    let missing: Vec<&str> = REQUIRED.iter().copied().filter(|r| !doc.functions.iter().any(|f| f.name == *r)).collect();
     if !missing.is_empty() {
         return Err(format!("the IR lacks the functions {}", missing.join(", ")));
     }
@@ -124,20 +122,11 @@ pub fn functions_rs(doc: &Document) -> Result<String, String> {
 pub fn lib_rs(doc: &Document) -> Result<String, String> {
     let r = &doc.robot;
     let ty = format_ident!("{}", type_name(&r.name));
-    let (n, m, p) = (
-        Literal::usize_unsuffixed(r.dofs.len()),
-        Literal::usize_unsuffixed(r.motors.len()),
-        Literal::usize_unsuffixed(r.parameter_names.len()),
-    );
+    let (n, m, p) = (Literal::usize_unsuffixed(r.dofs.len()), Literal::usize_unsuffixed(r.motors.len()), Literal::usize_unsuffixed(r.parameter_names.len()));
     let bodies_n = Literal::usize_unsuffixed(r.bodies.len());
     let (name, structure, spec_file) = (&r.name, &r.structure, &r.spec_file);
-    let (bodies, dofs, motors, outputs, parameter_names) = (
-        str_list(&r.bodies),
-        str_list(&r.dofs),
-        str_list(&r.motors),
-        str_list(&r.outputs),
-        str_list(&r.parameter_names),
-    );
+    let (bodies, dofs, motors, outputs, parameter_names) =
+        (str_list(&r.bodies), str_list(&r.dofs), str_list(&r.motors), str_list(&r.outputs), str_list(&r.parameter_names));
     let nominal = r.parameter_values.iter().map(|v| float_literal(*v));
     let linear_gearboxes = r.linear_gearboxes;
     let top_doc = format!(

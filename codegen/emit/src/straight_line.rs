@@ -20,9 +20,9 @@
 //! computed, and read from there.
 
 use crate::ir::{BinaryOp, Function, Instruction, UnaryOp};
-use std::collections::HashSet;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
+use std::collections::HashSet;
 
 /// A float literal with its sign as a unary minus (a literal token cannot be negative).
 pub fn float_literal(value: f64) -> TokenStream {
@@ -196,13 +196,7 @@ struct Part {
 
 /// Straight-line code for `instructions` (starting at index `first` of the
 /// function); `slot` carries the work slots' values from part to part.
-fn part(
-    f: &Function,
-    instructions: &[Instruction],
-    first: usize,
-    slot: &mut [Option<Operand>],
-    crossing: &HashSet<usize>,
-) -> Result<Part, String> {
+fn part(f: &Function, instructions: &[Instruction], first: usize, slot: &mut [Option<Operand>], crossing: &HashSet<usize>) -> Result<Part, String> {
     let mut assignments = vec![0usize; f.work_size];
     let mut used_inputs = vec![false; f.inputs.len()];
     let mut used_outputs = vec![false; f.outputs.len()];
@@ -331,10 +325,7 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
         quote!(*#n = [[0.0; #r]; #c];)
     });
     let doc = format!(" {}", f.doc);
-    let shape_doc = f
-        .outputs
-        .iter()
-        .map(|o| format!(" `{}`: {}x{}, {} structural non-zeros.", o.name, o.rows, o.cols, o.nonzeros.len()));
+    let shape_doc = f.outputs.iter().map(|o| format!(" `{}`: {}x{}, {} structural non-zeros.", o.name, o.rows, o.cols, o.nonzeros.len()));
     if let [only] = parts.as_slice() {
         let inputs = input_params(&only.used_inputs);
         let (declarations, body) = (&only.declarations, &only.body);

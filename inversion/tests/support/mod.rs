@@ -38,4 +38,3 @@ pub fn closed_loop_errors<R: Model<N, M>, const N: usize, const M: usize>(
     }
     worst
 }
-
