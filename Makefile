@@ -40,7 +40,12 @@ check-generated: venv
 	if diff -r -u generated "$$scratch"; then echo "generated/ is up to date with robot-specs/"; \
 	else echo "generated/ is stale: run 'make generate-all' and commit the result" >&2; exit 1; fi
 
-lint:
+# Hand-written crates only: the generated ones are formatted by the emitter (prettyplease).
+FORMATTED := -p flexdae-model -p flexdae-spec -p flexdae-solver -p flexdae-inversion -p flexdae-sim -p flexdae -p flexdae-emit -p flexdae-tests -p flexdae-benches
+
+lint: venv
+	cargo fmt --check $(FORMATTED)
+	$(VENV)/bin/ruff check codegen benches/peer
 	cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 test: venv
