@@ -145,6 +145,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
         output_list = r.outputs.join(" "),
         n_params = r.parameter_names.len(),
     );
+    let model_impl = model_impl(&ty);
     let tokens = quote! {
         #![doc = #top_doc]
         #![deny(missing_docs)]
@@ -196,6 +197,15 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
             &v.data.0[0]
         }
 
+        #model_impl
+    };
+    Ok(banner(r) + "\n" + &format_file(tokens, "lib.rs")?)
+}
+
+/// `impl Model<N, M>` for the robot type: every method a call of its generated function.
+fn model_impl(ty: &proc_macro2::Ident) -> TokenStream {
+    let (arm, newton, outputs) = (arm_terms(), newton_terms(), output_terms());
+    quote! {
         impl Model<N, M> for #ty {
             const INFO: &'static RobotInfo = &INFO;
 
@@ -210,176 +220,196 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
                 &self.p
             }
 
-            fn mass_matrix(&self, q_a: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-                let mut m_a = SMatrix::zeros();
-                functions::mass_matrix(&self.p, vector(q_a), &mut m_a.data.0);
-                m_a
-            }
-
-            fn coriolis(&self, q_a: &SVector<f64, N>, v_a: &SVector<f64, N>) -> SVector<f64, N> {
-                let mut c = SVector::zeros();
-                functions::coriolis(&self.p, vector(q_a), vector(v_a), &mut c.data.0);
-                c
-            }
-
-            fn gravity(&self, q_a: &SVector<f64, N>) -> SVector<f64, N> {
-                let mut g = SVector::zeros();
-                functions::gravity(&self.p, vector(q_a), &mut g.data.0);
-                g
-            }
-
-            fn spring_forces(&self, x: &State<N, M>) -> (SVector<f64, N>, SVector<f64, M>) {
-                let (mut tau_a, mut tau_m) = (SVector::zeros(), SVector::zeros());
-                functions::spring_forces(
-                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    &mut tau_a.data.0, &mut tau_m.data.0,
-                );
-                (tau_a, tau_m)
-            }
-
-            fn arm_residual(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> SVector<f64, N> {
-                let mut r = SVector::zeros();
-                functions::arm_residual(
-                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    vector(a_a), &mut r.data.0,
-                );
-                r
-            }
-
-            fn arm_residual_jacobians(
-                &self,
-                x: &State<N, M>,
-                a_a: &SVector<f64, N>,
-            ) -> ResidualJacobians<N, M> {
-                let mut j = ResidualJacobians {
-                    dq_a: SMatrix::zeros(),
-                    dq_m: SMatrix::zeros(),
-                    dv_a: SMatrix::zeros(),
-                    dv_m: SMatrix::zeros(),
-                };
-                functions::arm_residual_jacobians(
-                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    vector(a_a), &mut j.dq_a.data.0, &mut j.dq_m.data.0, &mut j.dv_a.data.0,
-                    &mut j.dv_m.data.0,
-                );
-                j
-            }
-
-            fn newton_residual(
-                &self,
-                x: &State<N, M>,
-                a_a: &SVector<f64, N>,
-                z: &SVector<f64, M>,
-                trig: &Trig<N>,
-            ) -> (SVector<f64, N>, SVector<f64, M>) {
-                let (mut r, mut output_error) = (SVector::zeros(), SVector::zeros());
-                functions::newton_residual(
-                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    vector(a_a), &[0.0], &[0.0], vector(z), vector(&trig.cos), vector(&trig.sin),
-                    &mut r.data.0, &mut output_error.data.0,
-                );
-                (r, output_error)
-            }
-
-            fn newton_system(
-                &self,
-                x: &State<N, M>,
-                a_a: &SVector<f64, N>,
-                c_v: f64,
-                c_a: f64,
-                z: &SVector<f64, M>,
-                trig: &Trig<N>,
-            ) -> NewtonSystem<N, M> {
-                let mut s = NewtonSystem {
-                    r: SVector::zeros(),
-                    output_error: SVector::zeros(),
-                    newton_matrix: SMatrix::zeros(),
-                    dz_dq_a: SMatrix::zeros(),
-                    motor_slopes: SVector::zeros(),
-                };
-                functions::newton_system(
-                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    vector(a_a), &[c_v], &[c_a], vector(z), vector(&trig.cos), vector(&trig.sin),
-                    &mut s.r.data.0, &mut s.output_error.data.0,
-                    &mut s.newton_matrix.data.0, &mut s.dz_dq_a.data.0, &mut s.motor_slopes.data.0,
-                );
-                s
-            }
-
-            fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M> {
-                let mut u = SVector::zeros();
-                functions::motor_torque(
-                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    vector(a_m), &mut u.data.0,
-                );
-                u
-            }
-
-            fn dynamics_terms(&self, x: &State<N, M>) -> DynamicsTerms<N, M> {
-                let mut t = DynamicsTerms {
-                    m_a: SMatrix::zeros(),
-                    rhs_a: SVector::zeros(),
-                    tau_m: SVector::zeros(),
-                    m_m: SVector::zeros(),
-                };
-                functions::dynamics_terms(
-                    &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
-                    &mut t.m_a.data.0, &mut t.rhs_a.data.0, &mut t.tau_m.data.0, &mut t.m_m.data.0,
-                );
-                t
-            }
-
-            fn tool_pose(&self, q_a: &SVector<f64, N>) -> (Vector3<f64>, Matrix3<f64>) {
-                let (mut position, mut rotation) = (Vector3::zeros(), Matrix3::zeros());
-                functions::tool_pose(&self.p, vector(q_a), &mut position.data.0, &mut rotation.data.0);
-                (position, rotation)
-            }
-
-            fn output(&self, q_a: &SVector<f64, N>) -> SVector<f64, M> {
-                let mut z = SVector::zeros();
-                functions::output(&self.p, vector(q_a), &mut z.data.0);
-                z
-            }
-
-            fn output_jacobian(&self, q_a: &SVector<f64, N>) -> SMatrix<f64, M, N> {
-                let mut dz = SMatrix::zeros();
-                functions::output_jacobian(&self.p, vector(q_a), &mut dz.data.0);
-                dz
-            }
-
-            fn output_derivatives(
-                &self,
-                q_a: &SVector<f64, N>,
-                v_a: &SVector<f64, N>,
-                a_a: &SVector<f64, N>,
-                j_a: &SVector<f64, N>,
-                s_a: &SVector<f64, N>,
-            ) -> [SVector<f64, M>; 4] {
-                let mut z = [SVector::zeros(); 4];
-                let [z1, z2, z3, z4] = &mut z;
-                functions::output_derivatives(
-                    &self.p, vector(q_a), vector(v_a), vector(a_a), vector(j_a), vector(s_a),
-                    &mut z1.data.0, &mut z2.data.0, &mut z3.data.0, &mut z4.data.0,
-                );
-                z
-            }
-
-            fn body_frame(
-                &self,
-                q_a: &SVector<f64, N>,
-                body: usize,
-            ) -> Option<(Vector3<f64>, Matrix3<f64>)> {
-                let mut coms = [[0.0; 3]; BODIES];
-                let mut rotations = [[0.0; 3]; 3 * BODIES];
-                functions::body_frames(&self.p, vector(q_a), &mut coms, &mut rotations);
-                let com = Vector3::from(*coms.get(body)?);
-                let columns = rotations.get(3 * body..3 * body + 3)?;
-                let rotation = Matrix3::from_fn(|i, j| columns[j][i]);
-                Some((com, rotation))
-            }
+            #arm
+            #newton
+            #outputs
         }
-    };
-    Ok(banner(r) + "\n" + &format_file(tokens, "lib.rs")?)
+    }
+}
+
+/// `mass_matrix` to `arm_residual_jacobians`: the terms of the equations of motion.
+fn arm_terms() -> TokenStream {
+    quote! {
+        fn mass_matrix(&self, q_a: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+            let mut m_a = SMatrix::zeros();
+            functions::mass_matrix(&self.p, vector(q_a), &mut m_a.data.0);
+            m_a
+        }
+
+        fn coriolis(&self, q_a: &SVector<f64, N>, v_a: &SVector<f64, N>) -> SVector<f64, N> {
+            let mut c = SVector::zeros();
+            functions::coriolis(&self.p, vector(q_a), vector(v_a), &mut c.data.0);
+            c
+        }
+
+        fn gravity(&self, q_a: &SVector<f64, N>) -> SVector<f64, N> {
+            let mut g = SVector::zeros();
+            functions::gravity(&self.p, vector(q_a), &mut g.data.0);
+            g
+        }
+
+        fn spring_forces(&self, x: &State<N, M>) -> (SVector<f64, N>, SVector<f64, M>) {
+            let (mut tau_a, mut tau_m) = (SVector::zeros(), SVector::zeros());
+            functions::spring_forces(
+                &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                &mut tau_a.data.0, &mut tau_m.data.0,
+            );
+            (tau_a, tau_m)
+        }
+
+        fn arm_residual(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> SVector<f64, N> {
+            let mut r = SVector::zeros();
+            functions::arm_residual(
+                &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                vector(a_a), &mut r.data.0,
+            );
+            r
+        }
+
+        fn arm_residual_jacobians(
+            &self,
+            x: &State<N, M>,
+            a_a: &SVector<f64, N>,
+        ) -> ResidualJacobians<N, M> {
+            let mut j = ResidualJacobians {
+                dq_a: SMatrix::zeros(),
+                dq_m: SMatrix::zeros(),
+                dv_a: SMatrix::zeros(),
+                dv_m: SMatrix::zeros(),
+            };
+            functions::arm_residual_jacobians(
+                &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                vector(a_a), &mut j.dq_a.data.0, &mut j.dq_m.data.0, &mut j.dv_a.data.0,
+                &mut j.dv_m.data.0,
+            );
+            j
+        }
+
+    }
+}
+
+/// `newton_residual` and `newton_system`: what one feedforward Newton iteration evaluates.
+fn newton_terms() -> TokenStream {
+    quote! {
+        fn newton_residual(
+            &self,
+            x: &State<N, M>,
+            a_a: &SVector<f64, N>,
+            z: &SVector<f64, M>,
+            trig: &Trig<N>,
+        ) -> (SVector<f64, N>, SVector<f64, M>) {
+            let (mut r, mut output_error) = (SVector::zeros(), SVector::zeros());
+            functions::newton_residual(
+                &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                vector(a_a), &[0.0], &[0.0], vector(z), vector(&trig.cos), vector(&trig.sin),
+                &mut r.data.0, &mut output_error.data.0,
+            );
+            (r, output_error)
+        }
+
+        fn newton_system(
+            &self,
+            x: &State<N, M>,
+            a_a: &SVector<f64, N>,
+            c_v: f64,
+            c_a: f64,
+            z: &SVector<f64, M>,
+            trig: &Trig<N>,
+        ) -> NewtonSystem<N, M> {
+            let mut s = NewtonSystem {
+                r: SVector::zeros(),
+                output_error: SVector::zeros(),
+                newton_matrix: SMatrix::zeros(),
+                dz_dq_a: SMatrix::zeros(),
+                motor_slopes: SVector::zeros(),
+            };
+            functions::newton_system(
+                &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                vector(a_a), &[c_v], &[c_a], vector(z), vector(&trig.cos), vector(&trig.sin),
+                &mut s.r.data.0, &mut s.output_error.data.0,
+                &mut s.newton_matrix.data.0, &mut s.dz_dq_a.data.0, &mut s.motor_slopes.data.0,
+            );
+            s
+        }
+
+    }
+}
+
+/// `motor_torque` to `body_frame`: the torque, the plant's terms and the outputs.
+fn output_terms() -> TokenStream {
+    quote! {
+        fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M> {
+            let mut u = SVector::zeros();
+            functions::motor_torque(
+                &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                vector(a_m), &mut u.data.0,
+            );
+            u
+        }
+
+        fn dynamics_terms(&self, x: &State<N, M>) -> DynamicsTerms<N, M> {
+            let mut t = DynamicsTerms {
+                m_a: SMatrix::zeros(),
+                rhs_a: SVector::zeros(),
+                tau_m: SVector::zeros(),
+                m_m: SVector::zeros(),
+            };
+            functions::dynamics_terms(
+                &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                &mut t.m_a.data.0, &mut t.rhs_a.data.0, &mut t.tau_m.data.0, &mut t.m_m.data.0,
+            );
+            t
+        }
+
+        fn tool_pose(&self, q_a: &SVector<f64, N>) -> (Vector3<f64>, Matrix3<f64>) {
+            let (mut position, mut rotation) = (Vector3::zeros(), Matrix3::zeros());
+            functions::tool_pose(&self.p, vector(q_a), &mut position.data.0, &mut rotation.data.0);
+            (position, rotation)
+        }
+
+        fn output(&self, q_a: &SVector<f64, N>) -> SVector<f64, M> {
+            let mut z = SVector::zeros();
+            functions::output(&self.p, vector(q_a), &mut z.data.0);
+            z
+        }
+
+        fn output_jacobian(&self, q_a: &SVector<f64, N>) -> SMatrix<f64, M, N> {
+            let mut dz = SMatrix::zeros();
+            functions::output_jacobian(&self.p, vector(q_a), &mut dz.data.0);
+            dz
+        }
+
+        fn output_derivatives(
+            &self,
+            q_a: &SVector<f64, N>,
+            v_a: &SVector<f64, N>,
+            a_a: &SVector<f64, N>,
+            j_a: &SVector<f64, N>,
+            s_a: &SVector<f64, N>,
+        ) -> [SVector<f64, M>; 4] {
+            let mut z = [SVector::zeros(); 4];
+            let [z1, z2, z3, z4] = &mut z;
+            functions::output_derivatives(
+                &self.p, vector(q_a), vector(v_a), vector(a_a), vector(j_a), vector(s_a),
+                &mut z1.data.0, &mut z2.data.0, &mut z3.data.0, &mut z4.data.0,
+            );
+            z
+        }
+
+        fn body_frame(
+            &self,
+            q_a: &SVector<f64, N>,
+            body: usize,
+        ) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+            let mut coms = [[0.0; 3]; BODIES];
+            let mut rotations = [[0.0; 3]; 3 * BODIES];
+            functions::body_frames(&self.p, vector(q_a), &mut coms, &mut rotations);
+            let com = Vector3::from(*coms.get(body)?);
+            let columns = rotations.get(3 * body..3 * body + 3)?;
+            let rotation = Matrix3::from_fn(|i, j| columns[j][i]);
+            Some((com, rotation))
+        }
+    }
 }
 
 /// One registered robot, as read from its `robot.json`.
