@@ -1,7 +1,7 @@
 //! `flexdae ffw`: the feedforward of a sampled reference, CSV in and out.
 
 use crate::robot::resolve;
-use flexdae_inversion::{NoncausalOptions, Preview, resolved_order, solve_noncausal};
+use flexdae_inversion::{NoncausalOptions, Preview, resolved_order, solve_noncausal_reporting};
 use flexdae_model::{Model, RobotInfo, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
@@ -348,7 +348,18 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     options: &NoncausalOptions,
 ) -> Result<String, String> {
     let started = std::time::Instant::now();
-    let solution = solve_noncausal(robot, request.h, order, z, &x0.q_a, options).map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
+    // on a terminal, each Newton iteration over the window as it ends
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut progress = |iteration: usize, step: f64| {
+        if terminal {
+            eprint!("\rnoncausal: Newton iteration {iteration}, step {step:.1e}, {:.1} s ", started.elapsed().as_secs_f64());
+        }
+    };
+    let solved = solve_noncausal_reporting(robot, request.h, order, z, &x0.q_a, options, &mut progress);
+    if terminal {
+        eprintln!();
+    }
+    let solution = solved.map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
     let seconds = started.elapsed().as_secs_f64();
     let warnings = write_solution(request, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();

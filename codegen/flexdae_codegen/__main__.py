@@ -11,6 +11,7 @@ import json
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from . import functions, ir, kane, spec
@@ -25,6 +26,18 @@ def display_name(path: Path) -> str:
         return path.resolve().relative_to(repo).as_posix()
     except ValueError:
         return path.name
+
+
+class Progress:
+    """Stage lines with the time so far on stderr, when it is a terminal
+    (deriving a large robot takes a minute)."""
+
+    def __init__(self, shown: str):
+        self.shown, self.started, self.on = shown, time.monotonic(), sys.stderr.isatty()
+
+    def __call__(self, what: str) -> None:
+        if self.on:
+            print(f"{self.shown}: {what} ({time.monotonic() - self.started:.1f} s)", file=sys.stderr, flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,8 +58,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.check or args.ir is None:
         print(f"{shown}: ok ({robot.name}: N={len(robot.dofs)}, M={len(robot.motors)})")
         return 0
+    progress = Progress(shown)
+    progress("deriving the equations of motion")
     derivation = kane.derive(robot)
-    document = ir.robot_ir(robot, functions.build(derivation), shown)
+    progress("building the model functions")
+    built = functions.build(derivation)
+    progress(f"writing the IR of {len(built)} functions")
+    document = ir.robot_ir(robot, built, shown)
     args.ir.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=args.ir.parent, suffix=".tmp")
     with os.fdopen(fd, "w") as out:

@@ -1,5 +1,6 @@
 """Spec validation: the shared fixtures, YAML 1.2 numbers, parameters and structure."""
 
+import sys
 from pathlib import Path
 
 import pytest
@@ -110,3 +111,16 @@ def test_a_spec_file_of_megabytes_is_refused_unread(tmp_path):
     with pytest.raises(spec.SpecError) as info:
         spec.load(big)
     assert "a spec is a few kB, and more than 1048576 is refused unread" in str(info.value)
+
+
+def test_progress_is_shown_on_a_terminal_only(tmp_path, capsys, monkeypatch):
+    assert main([str(PLANAR), "--ir", str(tmp_path / "quiet.json")]) == 0
+    assert "deriving" not in capsys.readouterr().err
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main([str(PLANAR), "--ir", str(tmp_path / "shown.json")]) == 0
+    stages = [line for line in capsys.readouterr().err.splitlines() if " s)" in line]
+    assert [s.split(": ")[1].split(" (")[0] for s in stages] == [
+        "deriving the equations of motion",
+        "building the model functions",
+        "writing the IR of 15 functions",
+    ]

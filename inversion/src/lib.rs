@@ -214,6 +214,20 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     guess: &SVector<f64, N>,
     options: &NoncausalOptions,
 ) -> Result<NoncausalSolution<N, M>, NoncausalError> {
+    solve_noncausal_reporting(robot, h, order, z, guess, options, &mut |_, _| {})
+}
+
+/// [`solve_noncausal`], calling `progress(iteration, step)` after each Newton
+/// iteration over the window (a long window takes seconds).
+pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    h: f64,
+    order: usize,
+    z: &[SVector<f64, M>],
+    guess: &SVector<f64, N>,
+    options: &NoncausalOptions,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<NoncausalSolution<N, M>, NoncausalError> {
     if !(h.is_finite() && h > 0.0 && (1..=bdf::MAX_ORDER).contains(&order)) || z.len() < 2 {
         return Err(NoncausalError::Input(format!("need h > 0, order 1 to {}, and two samples or more", bdf::MAX_ORDER)));
     }
@@ -262,7 +276,7 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     let unstable_rates = start.unstable_rates.clone();
     let t0 = 0.0 - n_pre as f64 * h; // not -0.0 without pre-actuation
     let mut horizon = Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0 };
-    let (q, convergence) = solve_positions(&mut horizon, &first, options.max_iterations)?;
+    let (q, convergence) = solve_positions(&mut horizon, &first, options.max_iterations, progress)?;
     complete(&horizon, &q, &first, (t0, n_pre as f64 * h, n_post as f64 * h), unstable_rates, convergence)
 }
 
@@ -278,6 +292,7 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
     horizon: &mut Horizon<'_, R, N, M>,
     first: &State<N, M>,
     max_iterations: usize,
+    progress: &mut dyn FnMut(usize, f64),
 ) -> Result<(Vec<SVector<f64, N>>, Convergence), NoncausalError> {
     // rest states every GUESS_STRIDE samples (and the last), linear in between
     let last = horizon.z.len() - 1;
@@ -324,6 +339,7 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
         // shrinking: the residual's rounding through the inverse of the whole
         // window (1e-12 rad on the paper's robot at BDF 4, where the causal
         // solve leaves the same)
+        progress(iteration, size);
         let stagnating = size >= STAGNATION * last_step;
         let ceiling = if fresh { NOISE_CEILING } else { KEPT_NOISE_CEILING };
         if size <= floor || (stagnating && size <= ceiling * scale) {

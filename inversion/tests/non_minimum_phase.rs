@@ -5,7 +5,7 @@
 mod support;
 
 use flexdae_inversion::boundary::BoundaryError;
-use flexdae_inversion::{NoncausalError, NoncausalOptions, resolved_order, solve_noncausal};
+use flexdae_inversion::{NoncausalError, NoncausalOptions, resolved_order, solve_noncausal, solve_noncausal_reporting};
 use flexdae_model::{Model, State};
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
@@ -37,7 +37,11 @@ fn the_noncausal_feedforward_inverts_what_the_causal_one_cannot() {
     let failed_at = causal.as_ref().map_or_else(|e| e.step_error().map_or(f64::NAN, |s| s.time()), |_| f64::INFINITY);
     assert!(failed_at < 0.3, "the causal feedforward was expected to diverge (failed at {failed_at})");
 
-    let solution = solve_noncausal(&robot, H, 4, &z, &guess, &NoncausalOptions::default()).unwrap();
+    let mut steps = Vec::new();
+    let solution = solve_noncausal_reporting(&robot, H, 4, &z, &guess, &NoncausalOptions::default(), &mut |k, step| steps.push((k, step))).unwrap();
+    // one report an iteration, the last one's step the solution's
+    assert_eq!(steps.iter().map(|s| s.0).collect::<Vec<_>>(), (1..=solution.iterations).collect::<Vec<_>>());
+    assert_eq!(steps.last().map(|s| s.1), Some(solution.last_step));
     println!(
         "causal fails at {failed_at:.4} s; noncausal: T_pre {:.4} s, T_post {:.4} s, unstable rates {:?} 1/s, {} iterations, residual {:.3e}",
         solution.pre_actuation, solution.post_actuation, solution.unstable_rates, solution.iterations, solution.max_constraint_residual
