@@ -5,6 +5,7 @@ use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::natural_frequencies;
 use flexdae_sim::experiment::{CaseResult, Experiment, Models, convergence_study, run_all};
+use flexdae_sim::path::CirclePath;
 use flexdae_sim::pid::PidGains;
 use flexdae_sim::report::{self, Series};
 use flexdae_solver::initial_state_at_rest;
@@ -50,14 +51,51 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
     fj: J,
 ) -> Result<String, String> {
     let experiment = demo.experiment;
-    let mut summary = String::new();
+    let mut summary = modes_and_gains(&robot, experiment)?;
+    eprint!("{summary}");
+    let models = Models { robot, flexible_joint: fj };
+    let clock = std::time::Instant::now();
+    let (path, results) = run_all::<R, J, N, M, NJ, MJ>(experiment, &models, |r, done, total| {
+        eprintln!(
+            "[{done:>2}/{total}] {:<9} h = {:.1} ms, tool {:+.0} kg: max path error {:.6} mm ({:.2} s)",
+            r.method,
+            r.h * 1e3,
+            r.tool_mass_delta_kg,
+            r.max_path_error_mm,
+            clock.elapsed().as_secs_f64()
+        );
+    })?;
+    let table = report::table(&results, &experiment.paper);
+    let _ = writeln!(summary, "\n{table}");
+    let study = convergence_study(experiment, &models.robot, experiment.sample_times[0], &[1, 2, 3, 4])?;
+    let _ = writeln!(summary, "{}", report::convergence_table(&study));
+    report::write(&demo.out.join("convergence.json"), &(serde_json::to_string_pretty(&study).map_err(|e| e.to_string())? + "\n"))?;
+    let out = demo.out;
+    report::write(&out.join("results.json"), &report::results_json(&results))?;
+    report::write(&out.join("table.txt"), &summary)?;
+    for r in &results {
+        if let Some(outcome) = &r.outcome {
+            report::write(&out.join("signals").join(format!("{}.csv", report::case_stem(r))), &report::signals_csv(outcome))?;
+        }
+    }
+    figures::<R, N, M>(out, experiment, &path, &results)?;
+    let _ = writeln!(
+        summary,
+        "wrote {}/results.json, convergence.json, table.txt, signals/*.csv and fig6-fig9 (SVG) in {:.1} s",
+        out.display(),
+        clock.elapsed().as_secs_f64()
+    );
+    Ok(summary)
+}
 
-    // the robot's modes and the PID design
-    let (guess, _, _) = experiment.setup(&robot)?;
+/// The robot's rest state and modes, and the PID gains designed from them.
+fn modes_and_gains<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, experiment: &Experiment) -> Result<String, String> {
+    let mut summary = String::new();
+    let (guess, _, _) = experiment.setup(robot)?;
     let z0 = robot.output(&guess);
-    let x0: State<N, M> = initial_state_at_rest(&robot, &z0, &guess).map_err(|e| format!("initial state: {e}"))?;
-    let locked = natural_frequencies(&robot, &x0, true);
-    let free: Vec<f64> = natural_frequencies(&robot, &x0, false).into_iter().filter(|f| *f > 1e-3).collect();
+    let x0: State<N, M> = initial_state_at_rest(robot, &z0, &guess).map_err(|e| format!("initial state: {e}"))?;
+    let locked = natural_frequencies(robot, &x0, true);
+    let free: Vec<f64> = natural_frequencies(robot, &x0, false).into_iter().filter(|f| *f > 1e-3).collect();
     let bandwidth = experiment.pid.bandwidth;
     let _ = writeln!(summary, "robot {}: rest state q_a = {:.4?}, q_m = {:.4?}", R::INFO.name, x0.q_a.as_slice(), x0.q_m.as_slice());
     let _ = writeln!(summary, "natural frequencies, motors free:   {:.2?} Hz", free);
@@ -76,46 +114,27 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
             bandwidth / (2.0 * std::f64::consts::PI) / free.first().copied().unwrap_or(f64::NAN)
         );
     }
-    eprint!("{summary}");
+    Ok(summary)
+}
 
-    let models = Models { robot, flexible_joint: fj };
-    let clock = std::time::Instant::now();
-    let (path, results) = run_all::<R, J, N, M, NJ, MJ>(experiment, &models, |r, done, total| {
-        eprintln!(
-            "[{done:>2}/{total}] {:<9} h = {:.1} ms, tool {:+.0} kg: max path error {:.6} mm ({:.2} s)",
-            r.method,
-            r.h * 1e3,
-            r.tool_mass_delta_kg,
-            r.max_path_error_mm,
-            clock.elapsed().as_secs_f64()
-        );
-    })?;
-    let table = report::table(&results, &experiment.paper);
-    let _ = writeln!(summary, "\n{table}");
-    let study = convergence_study(experiment, &models.robot, experiment.sample_times[0], &[1, 2, 3, 4])?;
-    let _ = writeln!(summary, "{}", report::convergence_table(&study));
-    report::write(&demo.out.join("convergence.json"), &(serde_json::to_string_pretty(&study).map_err(|e| e.to_string())? + "\n"))?;
-
-    let out = demo.out;
-    report::write(&out.join("results.json"), &report::results_json(&results))?;
-    report::write(&out.join("table.txt"), &summary)?;
-    for r in &results {
-        if let Some(outcome) = &r.outcome {
-            report::write(&out.join("signals").join(format!("{}.csv", report::case_stem(r))), &report::signals_csv(outcome))?;
-        }
-    }
+/// The paper's Figs. 6-9: path angle, torques, path errors, Cartesian path.
+fn figures<R: Model<N, M>, const N: usize, const M: usize>(
+    out: &Path,
+    experiment: &Experiment,
+    path: &CirclePath,
+    results: &[CaseResult],
+) -> Result<(), String> {
     let h0 = experiment.sample_times[0];
     let best = format!("dae-bdf{}", experiment.best_order);
-    let end = path.duration() + experiment.settle_time;
     report::plot(
         &out.join("fig6_path_angle.svg"),
         "Path angle Q and its derivatives (each over its peak)",
         ("t [s]", "scaled"),
-        &report::path_angle_series(&path, path.duration()),
+        &report::path_angle_series(path, path.duration()),
         false,
         false,
     )?;
-    if let Some(dae) = find(&results, "dae-bdf1", h0, 0.0).and_then(|r| r.outcome.as_ref()) {
+    if let Some(dae) = find(results, "dae-bdf1", h0, 0.0).and_then(|r| r.outcome.as_ref()) {
         let mut series = Vec::new();
         for j in 0..M {
             series.push(Series { name: format!("feedforward u{}", j + 1), points: dae.trace.iter().map(|r| (r.t, r.u_ffw[j])).collect() });
@@ -133,7 +152,7 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
     let error_series = |methods: &[&str]| -> Vec<Series> {
         methods
             .iter()
-            .filter_map(|m| find(&results, m, h0, 0.0))
+            .filter_map(|m| find(results, m, h0, 0.0))
             .filter_map(|r| r.outcome.as_ref().map(|o| (r, o)))
             .map(|(r, o)| Series { name: format!("{} ({} hold)", r.method, r.hold), points: o.trace.iter().map(|row| (row.t, row.error * 1e3)).collect() })
             .collect()
@@ -146,40 +165,45 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
         true,
         false,
     )?;
+    cartesian_figure::<R, N, M>(out, h0, path, path.duration() + experiment.settle_time, results)
+}
+
+/// Fig. 9: the tool in the plane of the first two position outputs.
+fn cartesian_figure<R: Model<N, M>, const N: usize, const M: usize>(
+    out: &Path,
+    h0: f64,
+    path: &CirclePath,
+    end: f64,
+    results: &[CaseResult],
+) -> Result<(), String> {
     let positions: Vec<usize> = R::INFO.outputs.iter().filter_map(|o| ["x", "y", "z"].iter().position(|a| a == o)).collect();
-    if positions.len() >= 2 {
-        let (a, b) = (positions[0], positions[1]);
-        let axis = |i: usize| ["x", "y", "z"][i];
-        let mut series = vec![Series {
-            name: "reference".into(),
-            points: (0..=2000)
-                .map(|i| {
-                    let p = path.at(end * i as f64 / 2000.0)[0];
-                    (p[a] * 1e3, p[b] * 1e3)
-                })
-                .collect(),
-        }];
-        for m in ["dae-bdf1", "fjffw", "pid"] {
-            if let Some(o) = find(&results, m, h0, 0.0).and_then(|r| r.outcome.as_ref()) {
-                series.push(Series { name: m.into(), points: o.trace.iter().map(|row| (row.tool[a] * 1e3, row.tool[b] * 1e3)).collect() });
-            }
-        }
-        report::plot(
-            &out.join("fig9_cartesian_path.svg"),
-            &format!("Cartesian path, nominal plant, h = {} ms", h0 * 1e3),
-            (&format!("{} [mm]", axis(a)), &format!("{} [mm]", axis(b))),
-            &series,
-            false,
-            true,
-        )?;
+    if positions.len() < 2 {
+        return Ok(());
     }
-    let _ = writeln!(
-        summary,
-        "wrote {}/results.json, convergence.json, table.txt, signals/*.csv and fig6-fig9 (SVG) in {:.1} s",
-        out.display(),
-        clock.elapsed().as_secs_f64()
-    );
-    Ok(summary)
+    let (a, b) = (positions[0], positions[1]);
+    let axis = |i: usize| ["x", "y", "z"][i];
+    let mut series = vec![Series {
+        name: "reference".into(),
+        points: (0..=2000)
+            .map(|i| {
+                let p = path.at(end * i as f64 / 2000.0)[0];
+                (p[a] * 1e3, p[b] * 1e3)
+            })
+            .collect(),
+    }];
+    for m in ["dae-bdf1", "fjffw", "pid"] {
+        if let Some(o) = find(results, m, h0, 0.0).and_then(|r| r.outcome.as_ref()) {
+            series.push(Series { name: m.into(), points: o.trace.iter().map(|row| (row.tool[a] * 1e3, row.tool[b] * 1e3)).collect() });
+        }
+    }
+    report::plot(
+        &out.join("fig9_cartesian_path.svg"),
+        &format!("Cartesian path, nominal plant, h = {} ms", h0 * 1e3),
+        (&format!("{} [mm]", axis(a)), &format!("{} [mm]", axis(b))),
+        &series,
+        false,
+        true,
+    )
 }
 
 /// Run `flexdae demo`; the summary and table on success.
