@@ -39,26 +39,29 @@ def motor_rows(d: Derivation) -> list[int]:
 
 def build(d: Derivation) -> list[ModelFunction]:
     """All functions emitted for one robot, in their emission order."""
+    fn = _maker(d)
+    return _newton_functions(d, fn) + _model_functions(d, fn) + _output_functions(d, fn)
+
+
+STATE_NAMES = ["q_a", "q_m", "v_a", "v_m"]
+
+
+def _maker(d: Derivation):
+    """``fn(name, inputs, input_names, outputs, output_names, doc)``: a CasADi
+    function of the parameters and ``inputs``, with common subexpressions shared."""
     p = d.p.vector
-    state = [d.q_a, d.q_m, d.v_a, d.v_m]
-    state_names = ["q_a", "q_m", "v_a", "v_m"]
-    residual = d.arm_residual
-    n_bodies = len(d.com_positions)
     opts = {"cse": True}
 
     def fn(name, inputs, input_names, outputs, output_names, doc):
         f = ca.Function(name, [p, *inputs], outputs, ["p", *input_names], output_names, opts)
         return ModelFunction(f, doc)
 
-    # Kinematic output derivatives: Z^[k] as functions of q_a and its derivatives.
-    jerk, snap = ca.SX.sym("j_a", d.q_a.numel()), ca.SX.sym("s_a", d.q_a.numel())
-    chain = [(d.q_a, d.v_a), (d.v_a, d.a_a), (d.a_a, jerk), (jerk, snap)]
-    z_derivatives = [d.output]
-    for _ in range(4):
-        z_derivatives.append(_time_derivative(z_derivatives[-1], chain))
+    return fn
 
-    rhs_a = d.coriolis + d.gravity + d.tau_a
 
+def _newton_functions(d: Derivation, fn) -> list[ModelFunction]:
+    """``newton_residual`` and ``newton_system``: what a feedforward step evaluates."""
+    state, state_names = [d.q_a, d.q_m, d.v_a, d.v_m], STATE_NAMES
     # The Newton system of a feedforward step: velocities and accelerations are
     # affine in the positions with slopes c_v and c_a. The iteration matrix is
     # c_a M_a + c_v D + K - dg/dq_a, with D and K the derivatives of the
@@ -110,6 +113,15 @@ def build(d: Derivation) -> list[ModelFunction]:
            "`dr/dq_a + c_v dr/dv_a + c_a M_a` at rest, less its motion-dependent terms), "
            "`dGamma/dq_a`, and each actuated row's slope `dr_k/dq_m,j + c_v dr_k/dv_m,j` in "
            "its motor position."),
+    ]
+
+
+def _model_functions(d: Derivation, fn) -> list[ModelFunction]:
+    """The terms of the equations of motion, the motor torque and the plant's terms."""
+    state, state_names = [d.q_a, d.q_m, d.v_a, d.v_m], STATE_NAMES
+    residual = d.arm_residual
+    rhs_a = d.coriolis + d.gravity + d.tau_a
+    return [
         fn("mass_matrix", [d.q_a], ["q_a"], [d.mass_matrix], ["m_a"],
            "Arm inertia matrix `M_a(q_a)`."),
         fn("coriolis", [d.q_a, d.v_a], ["q_a", "v_a"], [d.coriolis], ["c"],
@@ -130,6 +142,20 @@ def build(d: Derivation) -> list[ModelFunction]:
         fn("dynamics_terms", state, state_names, [d.mass_matrix, rhs_a, d.tau_m, d.motor_inertia],
            ["m_a", "rhs_a", "tau_m", "m_m"],
            "Forward-dynamics terms: `M_a`, `c + g + tau_a`, `tau_m` and the diagonal of `M_m`."),
+    ]
+
+
+def _output_functions(d: Derivation, fn) -> list[ModelFunction]:
+    """The tool's pose, outputs, their Jacobian and time derivatives, and the body frames."""
+    n_bodies = len(d.com_positions)
+    # Kinematic output derivatives: Z^[k] as functions of q_a and its derivatives.
+    jerk, snap = ca.SX.sym("j_a", d.q_a.numel()), ca.SX.sym("s_a", d.q_a.numel())
+    chain = [(d.q_a, d.v_a), (d.v_a, d.a_a), (d.a_a, jerk), (jerk, snap)]
+    z_derivatives = [d.output]
+    for _ in range(4):
+        z_derivatives.append(_time_derivative(z_derivatives[-1], chain))
+
+    return [
         fn("tool_pose", [d.q_a], ["q_a"], [d.tool_position, d.tool_rotation],
            ["position", "rotation"],
            "Tool point position and tool frame rotation, base coordinates."),
