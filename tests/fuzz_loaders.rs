@@ -1,7 +1,8 @@
 //! Property tests of the Rust loaders on malformed input (cargo-fuzz needs a
 //! nightly toolchain; these run on stable, a bounded number of cases in the
-//! test run): every robot spec and experiment file of the repository, cut,
-//! spliced, duplicated and sprinkled with YAML's punctuation. The loaders
+//! test run): every robot spec and experiment file of the repository, and a
+//! reference CSV, cut, spliced, duplicated and sprinkled with YAML's and
+//! CSV's punctuation. The loaders
 //! must answer each with a value or an error whose every problem names
 //! something, never a panic, and quickly. A failing case is kept by proptest
 //! in `proptest-regressions/` and replayed first from then on. More cases:
@@ -127,5 +128,24 @@ proptest! {
             }
         }
         prop_assert!(started.elapsed() < Duration::from_secs(2), "took {:?}", started.elapsed());
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(512), ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_mangled_reference_is_read_or_refused_without_panic(edits in prop::collection::vec(edit(), 1..8)) {
+        let info = &flexdae_planar5dof::INFO;
+        let rows: String = (0..40).map(|k| format!("{},{},{}\n", k as f64 * 0.001, 2.1 + 1e-4 * k as f64, -0.35)).collect();
+        let text = apply(&format!("t,z1,z2\n{rows}"), &edits);
+        let path = std::env::temp_dir().join(format!("flexdae-fuzz-{}.csv", std::process::id()));
+        std::fs::write(&path, &text).unwrap();
+        let result = flexdae_sim::reference::read_reference(&path, info, 0.001);
+        std::fs::remove_file(&path).unwrap();
+        match result {
+            Ok(r) => prop_assert!(r.z.len() >= 2 && r.z.iter().all(|row| row.len() == 2 && row.iter().all(|v| v.is_finite()))),
+            Err(e) => prop_assert!(e.starts_with(&path.display().to_string()), "{e}"),
+        }
     }
 }

@@ -2,58 +2,16 @@
 
 use crate::robot::resolve;
 use flexdae_inversion::{NoncausalOptions, Preview, resolved_order, solve_noncausal_reporting};
-use flexdae_model::{Model, RobotInfo, State};
+use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
+use flexdae_sim::reference::{Reference, read_reference};
 use flexdae_sim::smoothness::rough_samples;
 use flexdae_solver::{Options, Solution, Startup, TrajectoryError, initial_state_at_rest, solve_trajectory};
 use flexdae_spec::MotorLimits;
 use nalgebra::SVector;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// The reference read from `Z.csv`: rows `t, z1..zM` with `t_k = k h`.
-struct Reference {
-    t: Vec<f64>,
-    z: Vec<Vec<f64>>,
-}
-
-fn read_reference(path: &Path, info: &RobotInfo, h: f64) -> Result<Reference, String> {
-    let source = path.display().to_string();
-    let m = info.outputs.len();
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| format!("{source}: {e}"))?;
-    let expected: Vec<String> = std::iter::once("t".to_owned()).chain((1..=m).map(|i| format!("z{i}"))).collect();
-    let header: Vec<String> = reader.headers().map_err(|e| format!("{source}: {e}"))?.iter().map(str::to_owned).collect();
-    if header != expected {
-        return Err(format!(
-            "{source}: header must be '{}' for the outputs {} of {}, got '{}'",
-            expected.join(","),
-            info.outputs.join(" "),
-            info.name,
-            header.join(",")
-        ));
-    }
-    let (mut t, mut z) = (Vec::new(), Vec::new());
-    for (k, record) in reader.records().enumerate() {
-        let line = k + 2;
-        let record = record.map_err(|e| format!("{source}: line {line}: {e}"))?;
-        let values: Vec<f64> = record
-            .iter()
-            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
-            .collect::<Option<_>>()
-            .ok_or_else(|| format!("{source}: line {line}: every value must be a finite number"))?;
-        let expected_t = k as f64 * h;
-        if (values[0] - expected_t).abs() > 1e-9 * h.max(expected_t) {
-            return Err(format!("{source}: line {line}: t = {} but sample {k} of h = {h} is at {expected_t}", values[0]));
-        }
-        t.push(values[0]);
-        z.push(values[1..].to_vec());
-    }
-    if z.len() < 2 {
-        return Err(format!("{source}: needs at least two samples"));
-    }
-    Ok(Reference { t, z })
-}
 
 fn solution_csv<const N: usize, const M: usize>(t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> String {
     let mut s = String::from("t");

@@ -14,6 +14,7 @@ pub mod path;
 pub mod pid;
 pub mod plant;
 pub mod profile;
+pub mod reference;
 pub mod report;
 pub mod run;
 pub mod scenario;
