@@ -151,34 +151,22 @@ def derive(spec: RobotSpec) -> Derivation:
                 omega = ca.mtimes(r.T, omega) + unit(axis) * v
             else:
                 origin = origin + ca.mtimes(rot, unit(axis)) * q
-            damping = p[f"{prefix}.damping"]
             if dof.kind == "actuated":
-                deflection = q - q_m[j]
-                torque = spring_torque(p, prefix, dof.spring.law, deflection) + damping * (v - v_m[j])
+                torque = _gearbox_torque(p, prefix, dof, q - q_m[j], v - v_m[j])
                 tau_a[k] = -torque
                 tau_m[j] = torque
                 motor_inertia[j] = p[f"{prefix}.motor.inertia"]
                 j += 1
             else:
-                tau_a[k] = -(spring_torque(p, prefix, dof.spring.law, q) + damping * v)
+                tau_a[k] = -_gearbox_torque(p, prefix, dof, q, v)
             k += 1
         com = origin + ca.mtimes(rot, p.vec3(f"{body.name}.com"))
         com_positions.append(com)
         body_rotations.append(rot)
-        mass = p[f"{body.name}.mass"]
-        inertia = _inertia_tensor(p, body.name)
-
-        jv = ca.jacobian(com, q_a)
-        com_velocity = ca.mtimes(jv, v_a)
-        jw = ca.jacobian(omega, v_a)
-        accel_bias = ca.jtimes(com_velocity, q_a, v_a)
-        alpha_bias = ca.jtimes(omega, q_a, v_a)
-        gyroscopic = ca.cross(omega, ca.mtimes(inertia, omega))
-        mass_matrix += mass * ca.mtimes(jv.T, jv) + ca.mtimes([jw.T, inertia, jw])
-        coriolis -= mass * ca.mtimes(jv.T, accel_bias) + ca.mtimes(
-            jw.T, ca.mtimes(inertia, alpha_bias) + gyroscopic
-        )
-        gravity += mass * ca.mtimes(jv.T, g_vec)
+        m_body, c_body, g_body = _body_terms(p, body.name, com, omega, q_a, v_a, g_vec)
+        mass_matrix += m_body
+        coriolis -= c_body
+        gravity += g_body
         if body.name == spec.tool_body:
             tool_position = origin + ca.mtimes(rot, p.vec3("tool.offset"))
             tool_rotation = rot
@@ -206,6 +194,30 @@ def derive(spec: RobotSpec) -> Derivation:
         com_positions=com_positions,
         body_rotations=body_rotations,
     )
+
+
+def _gearbox_torque(p: Parameters, prefix: str, dof, deflection: ca.SX, rate: ca.SX) -> ca.SX:
+    """A DOF's spring-damper torque at its deflection and rate (for an
+    actuated one, relative to its motor)."""
+    damping = p[f"{prefix}.damping"]
+    return spring_torque(p, prefix, dof.spring.law, deflection) + damping * rate
+
+
+def _body_terms(p: Parameters, body: str, com: ca.SX, omega: ca.SX, q_a: ca.SX, v_a: ca.SX, g_vec: ca.SX):
+    """One body's share of Kane's equations: of ``M_a``, of ``-c`` (the
+    velocity-product terms, gyroscopic ones included) and of ``g``."""
+    mass = p[f"{body}.mass"]
+    inertia = _inertia_tensor(p, body)
+    jv = ca.jacobian(com, q_a)
+    com_velocity = ca.mtimes(jv, v_a)
+    jw = ca.jacobian(omega, v_a)
+    accel_bias = ca.jtimes(com_velocity, q_a, v_a)
+    alpha_bias = ca.jtimes(omega, q_a, v_a)
+    gyroscopic = ca.cross(omega, ca.mtimes(inertia, omega))
+    mass_matrix = mass * ca.mtimes(jv.T, jv) + ca.mtimes([jw.T, inertia, jw])
+    coriolis = mass * ca.mtimes(jv.T, accel_bias) + ca.mtimes(jw.T, ca.mtimes(inertia, alpha_bias) + gyroscopic)
+    gravity = mass * ca.mtimes(jv.T, g_vec)
+    return mass_matrix, coriolis, gravity
 
 
 def _inertia_tensor(p: Parameters, body: str) -> ca.SX:
