@@ -4,12 +4,12 @@
 //! Bode magnitude plots like the paper's Fig. 4.
 
 use crate::robot::resolve;
-use flexdae_model::{Model, State};
+use flexdae_model::Model;
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::decoupling;
 use flexdae_sim::linearised::{Linearised, Mode, rest_state_at};
 use flexdae_sim::report::{self, Series};
-use nalgebra::{DMatrix, SVector};
+use nalgebra::SVector;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -32,17 +32,6 @@ struct Analyze<'a> {
 /// Frequencies of the Bode plots: 0.1 Hz to 1 kHz, 100 a decade.
 fn frequencies() -> impl Iterator<Item = f64> {
     (0..=400).map(|i| 10f64.powf(-1.0 + i as f64 / 100.0))
-}
-
-/// The unscaled singular values of `dGamma/dq_a M_a^-1 B`, descending.
-fn decoupling_singular_values<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>) -> Option<Vec<f64>> {
-    let motors: Vec<usize> = R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m)).collect::<Option<_>>()?;
-    let m_inv = robot.mass_matrix(&x.q_a).try_inverse()?;
-    let c = robot.output_jacobian(&x.q_a);
-    let d = DMatrix::from_fn(M, M, |i, j| (0..N).map(|k| c[(i, k)] * m_inv[(k, motors[j])]).sum::<f64>());
-    let mut values: Vec<f64> = d.singular_values().iter().copied().collect();
-    values.sort_by(|a, b| b.total_cmp(a));
-    Some(values)
 }
 
 fn modes_text(name: &str, modes: &[Mode]) -> String {
@@ -68,8 +57,7 @@ impl RobotVisitor for Analyze<'_> {
         let model = Linearised::at(&robot, &x);
         let (free, locked) = (model.modes(false).ok_or("the mass matrix is singular")?, model.modes(true).ok_or("the arm mass matrix is singular")?);
         let zeros = model.transmission_zeros(&robot);
-        let rank = decoupling(&robot, &x).map_or(0, |d| d.rank);
-        let singular_values = decoupling_singular_values(&robot, &x).unwrap_or_default();
+        let (rank, singular_values) = decoupling(&robot, &x).map_or((0, Vec::new()), |d| (d.rank, d.unscaled_singular_values));
         let report = json!({
             "robot": R::INFO.name,
             "configuration": request.configuration,

@@ -146,6 +146,8 @@ pub fn frequency_hz(pole: &nalgebra::Complex<f64>) -> f64 {
 pub struct Decoupling {
     /// Singular values of the scaled matrix, descending.
     pub singular_values: Vec<f64>,
+    /// Singular values of the matrix itself (output units per unit force), descending.
+    pub unscaled_singular_values: Vec<f64>,
     /// How many are above [`DECOUPLING_RANK_TOLERANCE`] of the largest.
     pub rank: usize,
     /// The output directions the motors cannot reach: one unit vector per
@@ -167,6 +169,8 @@ pub fn decoupling<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: 
     let m_inv = robot.mass_matrix(&x.q_a).try_inverse()?;
     let c = robot.output_jacobian(&x.q_a);
     let mut d = DMatrix::from_fn(M, M, |i, j| (0..N).map(|k| c[(i, k)] * m_inv[(k, motors[j])]).sum::<f64>());
+    let mut unscaled_singular_values: Vec<f64> = d.singular_values().iter().copied().collect();
+    unscaled_singular_values.sort_by(|a, b| b.total_cmp(a));
     let row_scale: Vec<f64> = (0..M).map(|i| d.row(i).norm()).collect();
     for (i, s) in row_scale.iter().enumerate() {
         if *s > 0.0 {
@@ -197,7 +201,7 @@ pub fn decoupling<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: 
             v.iter().map(|a| a / norm).collect()
         })
         .collect();
-    Some(Decoupling { singular_values, rank, lost })
+    Some(Decoupling { singular_values, unscaled_singular_values, rank, lost })
 }
 
 /// The lost directions of a [`Decoupling`] as text: `0.707 rx + 0.707 ry; ..`.
