@@ -2,6 +2,7 @@
 //! and the zero dynamics (the minimum-phase check) at any state.
 
 use flexdae_model::{Model, State};
+use flexdae_solver::RowRoles;
 use flexdae_solver::linalg::smallest_eigenvectors;
 use nalgebra::{DMatrix, SymmetricEigen};
 
@@ -165,7 +166,7 @@ pub const DECOUPLING_RANK_TOLERANCE: f64 = 1e-10;
 /// motor with all six pose outputs, or a kinematic singularity); `None` when
 /// `M_a` is singular.
 pub fn decoupling<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>) -> Option<Decoupling> {
-    let motors: Vec<usize> = R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m)).collect::<Option<_>>()?;
+    let motors = RowRoles::of::<R>()?.motor_dof;
     let m_inv = robot.mass_matrix(&x.q_a).try_inverse()?;
     let c = robot.output_jacobian(&x.q_a);
     let mut d = DMatrix::from_fn(M, M, |i, j| (0..N).map(|k| c[(i, k)] * m_inv[(k, motors[j])]).sum::<f64>());

@@ -10,6 +10,7 @@
 
 use crate::analysis::{ZeroDynamicsError, zero_dynamics};
 use flexdae_model::{Model, State};
+use flexdae_solver::RowRoles;
 use nalgebra::{Complex, DMatrix, DVector, SVector};
 
 /// The linearised model at a rest state.
@@ -42,9 +43,8 @@ const MAX_ITERATIONS: usize = 50;
 /// the motors): every other arm DOF and every motor at its static deflection
 /// under the springs and gravity, by Newton on the arm residual.
 pub fn rest_state_at<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, actuated: &SVector<f64, M>) -> Result<State<N, M>, String> {
-    let motor_dof: Vec<usize> =
-        R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m)).collect::<Option<_>>().ok_or("the robot's motors name no DOF")?;
-    let free: Vec<usize> = (0..N).filter(|k| !motor_dof.contains(k)).collect();
+    let roles = RowRoles::of::<R>().ok_or("the robot's DOF and motor names do not fit its dimensions")?;
+    let (motor_dof, free) = (roles.motor_dof, roles.elastic());
     let mut x = State::<N, M>::zeros();
     for (j, &k) in motor_dof.iter().enumerate() {
         x.q_a[k] = actuated[j];
@@ -163,7 +163,7 @@ impl<const N: usize, const M: usize> Linearised<N, M> {
     /// none for an undamped gearbox, whose zero is at infinity).
     pub fn transmission_zeros<R: Model<N, M>>(&self, robot: &R) -> Result<Vec<Complex<f64>>, ZeroDynamicsError> {
         let mut zeros = zero_dynamics(robot, &self.state, &SVector::zeros())?;
-        let motor_dof: Vec<usize> = R::INFO.motors.iter().filter_map(|m| R::INFO.dofs.iter().position(|d| d == m)).collect();
+        let motor_dof = RowRoles::of::<R>().map_or([0; M], |roles| roles.motor_dof);
         for (j, &k) in motor_dof.iter().enumerate() {
             let (spring, damper) = (self.stiffness[(k, N + j)], self.damping[(k, N + j)]);
             if damper != 0.0 {
