@@ -167,7 +167,7 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     x0: &State<N, M>,
 ) -> Result<String, String> {
     if request.noncausal.is_some() || request.preview.is_some() {
-        let (order, note) = stable_inversion_order(robot, request, x0, &z[0])?;
+        let (order, note) = stable_inversion_order(robot, request, x0)?;
         let summary = match (&request.noncausal, request.preview) {
             (Some(options), _) => noncausal(robot, request, order, z, x0, options),
             (None, look_ahead) => preview(robot.clone(), request, order, z, x0, look_ahead.flatten()),
@@ -282,13 +282,11 @@ fn stable_inversion_order<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     request: &Request<'_>,
     x0: &State<N, M>,
-    z0: &SVector<f64, M>,
 ) -> Result<(usize, String), String> {
     if let Some(order) = request.order {
         return Ok((order, String::new()));
     }
-    let (order, passed_over) =
-        resolved_order(robot, request.h, DEFAULT_INVERSION_ORDER, x0, z0).map_err(|e| format!("{}: {e}", request.reference.display()))?;
+    let (order, passed_over) = resolved_order(robot, request.h, DEFAULT_INVERSION_ORDER, x0).map_err(|e| format!("{}: {e}", request.reference.display()))?;
     Ok((order, passed_over.map_or_else(String::new, |e| format!("{e}; so BDF {order}: "))))
 }
 

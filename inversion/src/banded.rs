@@ -39,7 +39,11 @@ impl Banded {
     /// A zero matrix of order `n` with the given bandwidths.
     pub fn zeros(n: usize, lower: usize, upper: usize) -> Self {
         let width = 2 * lower + upper + 1;
-        Self { n, lower, upper, width, data: vec![0.0; n * width], pivots: Vec::new(), row_end: (0..n).collect(), multipliers: Vec::new() }
+        // written, not only allocated: the entries are read before they are
+        // written, and a fresh page read first faults twice
+        let mut data = Vec::with_capacity(n * width);
+        data.resize(n * width, 0.0);
+        Self { n, lower, upper, width, data, pivots: Vec::new(), row_end: (0..n).collect(), multipliers: Vec::new() }
     }
 
     /// Order of the matrix.
@@ -74,6 +78,9 @@ impl Banded {
     /// preferred(k)` when one there is at least [`PIVOT_THRESHOLD`] of the
     /// column's largest, else the largest.
     pub fn factor_preferring(&mut self, preferred: impl Fn(usize) -> usize) -> Result<(), SingularAt> {
+        if self.n == 0 {
+            return Ok(());
+        }
         let scale = self.data.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         if !scale.is_finite() || scale == 0.0 {
             return Err(SingularAt(0));

@@ -13,7 +13,7 @@
 //! Stable inversion pins the stable part at the start (the robot comes from
 //! rest along its unstable manifold) and the unstable part at the end.
 
-use flexdae_model::{Model, State, Trig};
+use flexdae_model::{Model, State};
 use flexdae_solver::RowRoles;
 use flexdae_solver::linalg::smallest_eigenvectors;
 use nalgebra::{Complex, DMatrix, SVector};
@@ -90,22 +90,27 @@ pub(crate) struct RestBoundary<const N: usize> {
 
 /// The exact derivatives of the arm residual at a state, `dr/da_a = M_a`,
 /// `dr/dv_a` and `dr/dq_a` (motion terms included, so that Newton over the
-/// window converges quadratically), with the residual and the output: the
-/// pieces of every Jacobian block.
-pub(crate) struct Pieces<const N: usize, const M: usize> {
+/// window converges quadratically): the pieces of every Jacobian block.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Slopes<const N: usize> {
     pub mass: nalgebra::SMatrix<f64, N, N>,
     pub damping: nalgebra::SMatrix<f64, N, N>,
     pub stiffness: nalgebra::SMatrix<f64, N, N>,
-    pub dz_dq_a: nalgebra::SMatrix<f64, M, N>,
-    pub residual: SVector<f64, N>,
-    pub output_error: SVector<f64, M>,
 }
 
-impl<const N: usize, const M: usize> Pieces<N, M> {
-    pub fn at<R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>, z: &SVector<f64, M>) -> Self {
-        let (residual, output_error) = robot.newton_residual(x, a_a, z, &Trig::of(&x.q_a));
+impl<const N: usize> Slopes<N> {
+    pub fn at<const M: usize, R: Model<N, M>>(robot: &R, x: &State<N, M>, a_a: &SVector<f64, N>) -> Self {
         let slopes = robot.arm_residual_jacobians(x, a_a);
-        Self { mass: robot.mass_matrix(&x.q_a), damping: slopes.dv_a, stiffness: slopes.dq_a, dz_dq_a: robot.output_jacobian(&x.q_a), residual, output_error }
+        Self { mass: robot.mass_matrix(&x.q_a), damping: slopes.dv_a, stiffness: slopes.dq_a }
+    }
+
+    /// `(1 - w) self + w other`.
+    pub fn blend(&self, other: &Self, w: f64) -> Self {
+        Self {
+            mass: self.mass * (1.0 - w) + other.mass * w,
+            damping: self.damping * (1.0 - w) + other.damping * w,
+            stiffness: self.stiffness * (1.0 - w) + other.stiffness * w,
+        }
     }
 
     /// `dr/dq_{n-i}` for the position weight `beta / h^2`, the velocity weight
@@ -152,14 +157,13 @@ fn row_basis(p: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 impl<const N: usize> RestBoundary<N> {
-    /// The boundary rows at the rest state `x` with output `z`, for the BDF
+    /// The boundary rows at the rest state `x`, for the BDF
     /// weights `alpha` (positions to velocities, `k + 1` entries) and `beta`
     /// (positions to accelerations, `2k + 1`).
     pub fn at_rest<const M: usize, R: Model<N, M>>(
         robot: &R,
         roles: &RowRoles<N, M>,
         x: &State<N, M>,
-        z: &SVector<f64, M>,
         h: f64,
         alpha: &[f64],
         beta: &[f64],
@@ -167,8 +171,9 @@ impl<const N: usize> RestBoundary<N> {
         let free = N - M;
         let depth = beta.len() - 1;
         let dim = depth * free;
-        let pieces = Pieces::at(robot, x, &SVector::zeros(), z);
-        let c = DMatrix::from_fn(M, N, |i, j| pieces.dz_dq_a[(i, j)]);
+        let slopes = Slopes::at(robot, x, &SVector::zeros());
+        let dz_dq_a = robot.output_jacobian(&x.q_a);
+        let c = DMatrix::from_fn(M, N, |i, j| dz_dq_a[(i, j)]);
         let basis = if free == 0 { DMatrix::zeros(N, 0) } else { null_space(&c, free).ok_or(BoundaryError::OutputRank)? };
         let q_rest = x.q_a;
         if free == 0 {
@@ -187,7 +192,7 @@ impl<const N: usize> RestBoundary<N> {
         }
         // the elastic rows of each B_i, and the reference's way in: dq = T eta + C^+ dz
         let elastic_rows = |i: usize| {
-            let b = pieces.block(beta[i] / (h * h), alpha.get(i).copied().unwrap_or(0.0) / h, i == 0);
+            let b = slopes.block(beta[i] / (h * h), alpha.get(i).copied().unwrap_or(0.0) / h, i == 0);
             DMatrix::from_fn(free, N, |r, col| b[(roles.elastic()[r], col)])
         };
         let c_plus = c.transpose() * (&c * c.transpose()).try_inverse().ok_or(BoundaryError::OutputRank)?;
@@ -285,7 +290,7 @@ mod tests {
         for order in [1, 2, 4] {
             let (alpha, beta) = crate::weights(order);
             let h = 0.0005;
-            let rest = RestBoundary::at_rest(&robot, &roles, &x, &z, h, &alpha, &beta).unwrap();
+            let rest = RestBoundary::at_rest(&robot, &roles, &x, h, &alpha, &beta).unwrap();
             let roots = nalgebra::Schur::new(rest.phi.clone()).complex_eigenvalues();
             assert_eq!(roots.len(), order * poles.len());
             for zeta in roots.iter() {

@@ -24,7 +24,7 @@ mod horizon;
 pub mod preview;
 
 use boundary::{BoundaryError, RestBoundary};
-use flexdae_model::{Model, State};
+use flexdae_model::{Model, State, Trig};
 use flexdae_solver::{InitialError, RowRoles, bdf, initial_state_at_rest};
 use horizon::Horizon;
 use nalgebra::SVector;
@@ -148,8 +148,12 @@ const KEPT_NOISE_CEILING: f64 = 1e-11;
 /// The largest Newton matrix of a window built (its banded storage and factors).
 const MAX_MATRIX_BYTES: f64 = 8e9;
 
+/// Samples between the exact slopes of the window's Newton matrix at first
+/// (linear in between); when its iteration stagnates, every sample's.
+const SLOPE_STRIDE: usize = 8;
+
 /// Samples between the rest states of the start guess.
-const GUESS_STRIDE: usize = 8;
+const GUESS_STRIDE: usize = 16;
 
 /// BDF weights: positions to velocities (`k + 1`) and, applied twice, to accelerations (`2k + 1`).
 fn weights(order: usize) -> (Vec<f64>, Vec<f64>) {
@@ -168,7 +172,7 @@ fn samples(seconds: f64, h: f64) -> usize {
     (seconds / h - 1e-9).ceil().max(0.0) as usize
 }
 
-/// The BDF order for stable inversion at the rest state `x` (output `z`):
+/// The BDF order for stable inversion at the rest state `x`:
 /// `highest`, unless its discretisation of the internal dynamics makes a
 /// decaying mode grow ([`BoundaryError::Unresolved`]); then BDF 2, which is
 /// A-stable and never does, with the error of `highest`. (BDF 3 is not
@@ -180,7 +184,6 @@ pub fn resolved_order<R: Model<N, M>, const N: usize, const M: usize>(
     h: f64,
     highest: usize,
     x: &State<N, M>,
-    z: &SVector<f64, M>,
 ) -> Result<(usize, Option<BoundaryError>), NoncausalError> {
     if !(1..=bdf::MAX_ORDER).contains(&highest) {
         return Err(NoncausalError::Input(format!("order must be 1 to {} (got {highest})", bdf::MAX_ORDER)));
@@ -188,7 +191,7 @@ pub fn resolved_order<R: Model<N, M>, const N: usize, const M: usize>(
     let roles = RowRoles::of::<R>().ok_or(NoncausalError::Rest(InitialError::Structure))?;
     let boundary = |order: usize| {
         let (alpha, beta) = weights(order);
-        RestBoundary::at_rest(robot, &roles, x, z, h, &alpha, &beta)
+        RestBoundary::at_rest(robot, &roles, x, h, &alpha, &beta)
     };
     match boundary(highest) {
         Ok(_) => Ok((highest, None)),
@@ -238,8 +241,8 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
     let (alpha, beta) = weights(order);
     let first = initial_state_at_rest(robot, &z[0], guess).map_err(NoncausalError::Rest)?;
     let last = initial_state_at_rest(robot, &z[z.len() - 1], &first.q_a).map_err(NoncausalError::Rest)?;
-    let boundary = |x: &State<N, M>, zk| RestBoundary::at_rest(robot, &roles, x, zk, h, &alpha, &beta).map_err(NoncausalError::Boundary);
-    let (start, end) = (boundary(&first, &z[0])?, boundary(&last, &z[z.len() - 1])?);
+    let boundary = |x: &State<N, M>| RestBoundary::at_rest(robot, &roles, x, h, &alpha, &beta).map_err(NoncausalError::Boundary);
+    let (start, end) = (boundary(&first)?, boundary(&last)?);
     if start.unstable() != end.unstable() {
         return Err(NoncausalError::UnstableCount { start: start.unstable(), end: end.unstable() });
     }
@@ -256,9 +259,7 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
     }
     let (n_pre, n_post) = (samples(pre, h), samples(post, h));
     let depth = beta.len() - 1;
-    let unknowns = N * (depth + n_pre + z.len() + n_post);
-    // banded storage with room for the fill, and the lower factor: about 4 lower bandwidths a row
-    let bytes = unknowns as f64 * (4 * depth * N + 4 * N) as f64 * 8.0;
+    let bytes = horizon::linearisation_bytes::<N, M>(depth + n_pre + z.len() + n_post, depth, start.unstable());
     if bytes > MAX_MATRIX_BYTES {
         return Err(NoncausalError::Input(format!(
             "the window of {:.3} s before, {:.3} s of path and {:.3} s after needs a Newton matrix of {:.1} GB (more than {:.0} GB): \
@@ -275,7 +276,8 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
     let window: Vec<SVector<f64, M>> = (0..held_start).map(|_| z[0]).chain(z.iter().copied()).chain((0..n_post).map(|_| z[z.len() - 1])).collect();
     let unstable_rates = start.unstable_rates.clone();
     let t0 = 0.0 - n_pre as f64 * h; // not -0.0 without pre-actuation
-    let mut horizon = Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0 };
+    let mut horizon =
+        Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0, slope_stride: SLOPE_STRIDE };
     let (q, convergence) = solve_positions(&mut horizon, &first, options.max_iterations, progress)?;
     complete(&horizon, &q, &first, (t0, n_pre as f64 * h, n_post as f64 * h), unstable_rates, convergence)
 }
@@ -309,29 +311,27 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
         (previous, previous_at) = (rest, n);
     }
     let mut last_step = f64::INFINITY;
-    let mut factored: Option<banded::Banded> = None;
+    let mut kept: Option<horizon::Linearisation<N>> = None;
     for iteration in 1..=max_iterations {
         // a simplified Newton: the factored matrix is kept while it contracts well
-        let fresh = factored.is_none();
-        let (mut f, matrix) = horizon.evaluate(&q, fresh);
-        if !f.iter().all(|v| v.is_finite()) {
+        let fresh = kept.is_none();
+        let linearisation = match kept.take() {
+            Some(l) => l,
+            None => horizon.linearise(&q).map_err(|n| NoncausalError::Singular { t: horizon.time_of(n) })?,
+        };
+        let residual = horizon.residual(&q);
+        if !residual.is_finite() {
             return Err(NoncausalError::NotFinite { iterations: iteration });
         }
-        if let Some(mut matrix) = matrix {
-            matrix.factor_preferring(|k| horizon.last_row_of_sample(k / N)).map_err(|at| NoncausalError::Singular { t: horizon.time_of(at.0 / N) })?;
-            factored = Some(matrix);
-        }
-        let Some(lu) = factored.as_ref() else { return Err(NoncausalError::NotFinite { iterations: iteration }) };
-        lu.solve(&mut f);
-        let size = f.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let step = linearisation.step(&residual);
+        kept = Some(linearisation);
+        let size = step.iter().fold(0.0_f64, |m, v| m.max(v.amax()));
         if !size.is_finite() {
             return Err(NoncausalError::NotFinite { iterations: iteration });
         }
         let damping = if size > 0.5 { 0.5 / size } else { 1.0 };
-        for (n, qn) in q.iter_mut().enumerate() {
-            for i in 0..N {
-                qn[i] -= damping * f[n * N + i];
-            }
+        for (qn, dn) in q.iter_mut().zip(&step) {
+            *qn -= dn * damping;
         }
         let scale = q.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
         let floor = 16.0 * 8.0 * f64::EPSILON * scale;
@@ -341,22 +341,36 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
         // solve leaves the same)
         progress(iteration, size);
         let stagnating = size >= STAGNATION * last_step;
-        let ceiling = if fresh { NOISE_CEILING } else { KEPT_NOISE_CEILING };
+        let exact = fresh && horizon.slope_stride == 1;
+        let ceiling = if exact { NOISE_CEILING } else { KEPT_NOISE_CEILING };
         if size <= floor || (stagnating && size <= ceiling * scale) {
             return Ok((q, Convergence { iterations: iteration, last_step: size }));
         }
         if stagnating {
-            factored = None;
+            // a fresh matrix of interpolated slopes that stagnates is too far from the exact one
+            if fresh {
+                horizon.slope_stride = 1;
+            }
+            kept = None;
         }
         last_step = size;
     }
     Err(NoncausalError::NotConverged { iterations: max_iterations, step: last_step })
 }
 
+/// The slopes `dr/dq_m + c_v dr/dv_m` of the actuated rows when every
+/// gearbox is linear: then they are constant (the spring and damper
+/// constants), and one evaluation at `x` serves every sample.
+pub(crate) fn constant_motor_slopes<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, x: &State<N, M>, c_v: f64) -> Option<SVector<f64, M>> {
+    R::INFO.linear_gearboxes.then(|| robot.newton_system(x, &SVector::zeros(), c_v, 0.0, &SVector::zeros(), &Trig::of(&x.q_a)).motor_slopes)
+}
+
 /// One sample's motor positions from its actuated rows, starting from
 /// `x.q_m`, the speeds the BDF's, `v_m = c_v q_m + history` (`history`:
-/// the earlier samples' share): one Newton step for linear gearboxes,
-/// else iterated. Sets `x.q_m` and `x.v_m`; `None` if a step is not finite.
+/// the earlier samples' share): one Newton step for linear gearboxes, with
+/// their `constant` slopes ([`constant_motor_slopes`]), else iterated.
+/// Sets `x.q_m` and `x.v_m`; `None` if a step is not finite.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn motor_positions<R: Model<N, M>, const N: usize, const M: usize>(
     robot: &R,
     roles: &RowRoles<N, M>,
@@ -364,14 +378,21 @@ pub(crate) fn motor_positions<R: Model<N, M>, const N: usize, const M: usize>(
     a_a: &SVector<f64, N>,
     z: &SVector<f64, M>,
     (c_v, history): (f64, SVector<f64, M>),
+    constant: Option<&SVector<f64, M>>,
     max_iterations: usize,
 ) -> Option<()> {
-    let trig = flexdae_model::Trig::of(&x.q_a);
+    let trig = Trig::of(&x.q_a);
     for _ in 0..max_iterations {
         x.v_m = x.q_m * c_v + history;
-        let system = robot.newton_system(x, a_a, c_v, 0.0, z, &trig);
-        let r = SVector::<f64, M>::from_fn(|j, _| system.r[roles.motor_dof[j]]);
-        let delta = r.component_div(&system.motor_slopes);
+        let (r, slopes) = match constant {
+            Some(slopes) => (robot.newton_residual(x, a_a, z, &trig).0, *slopes),
+            None => {
+                let system = robot.newton_system(x, a_a, c_v, 0.0, z, &trig);
+                (system.r, system.motor_slopes)
+            }
+        };
+        let r = SVector::<f64, M>::from_fn(|j, _| r[roles.motor_dof[j]]);
+        let delta = r.component_div(&slopes);
         if !flexdae_model::all_finite(&delta) {
             return None;
         }
@@ -397,6 +418,7 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
     let (robot, h, depth) = (horizon.robot, horizon.h, horizon.history());
     let alpha = &horizon.alpha;
     let c_v = alpha[0] / h;
+    let constant_slopes = constant_motor_slopes(robot, first, c_v);
     let mut q_m = vec![first.q_m; q.len()];
     let mut v_m = vec![SVector::<f64, M>::zeros(); q.len()];
     let mut solution = NoncausalSolution {
@@ -414,7 +436,7 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
         let (mut x, a) = horizon.motion(q, n);
         let history_m: SVector<f64, M> = (1..alpha.len()).fold(SVector::zeros(), |s, i| s + q_m[n - i] * alpha[i]) / h;
         x.q_m = q_m[n - 1];
-        motor_positions(robot, &horizon.roles, &mut x, &a, &horizon.z[n], (c_v, history_m), MOTOR_ITERATIONS)
+        motor_positions(robot, &horizon.roles, &mut x, &a, &horizon.z[n], (c_v, history_m), constant_slopes.as_ref(), MOTOR_ITERATIONS)
             .ok_or(NoncausalError::NotFinite { iterations })?;
         q_m[n] = x.q_m;
         v_m[n] = x.v_m;

@@ -14,7 +14,7 @@
 //! `xi`: its preview step is the causal one.
 
 use crate::boundary::{BoundaryError, RestBoundary};
-use crate::{motor_positions, weights};
+use crate::{constant_motor_slopes, motor_positions, weights};
 use flexdae_model::{Model, State, Trig};
 use flexdae_solver::linalg::Lu;
 use flexdae_solver::{RowRoles, StepError};
@@ -89,6 +89,8 @@ pub struct Preview<R, const N: usize, const M: usize> {
     z_rest: SVector<f64, M>,
     /// Row scales of the elastic equations (their rest iteration matrix).
     scales: SVector<f64, N>,
+    /// The actuated rows' slopes when the gearboxes are linear.
+    motor_slopes: Option<SVector<f64, M>>,
     /// The constant matrices from the rest linearisation.
     coupling: UnstableCoupling,
     /// `xi` of the last solved sample.
@@ -122,7 +124,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         }
         let roles = RowRoles::of::<R>().ok_or(PreviewError::Structure)?;
         let (alpha, beta) = weights(order);
-        let rest = RestBoundary::at_rest(&robot, &roles, &x0, &z0, h, &alpha, &beta).map_err(PreviewError::Boundary)?;
+        let rest = RestBoundary::at_rest(&robot, &roles, &x0, h, &alpha, &beta).map_err(PreviewError::Boundary)?;
         let preview = match preview {
             Some(p) => p,
             None => rest.unstable_rates.first().map_or(0, |rate| (1e6_f64.ln() / (rate * h)).ceil() as usize),
@@ -131,6 +133,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let lead = rest_lead(&robot, &x0, &z0, alpha[0] / h, beta[0] / (h * h));
         let scales = SVector::from_fn(|r, _| if r < N - M { lead.row(roles.elastic()[r]).amax().max(f64::MIN_POSITIVE) } else { 1.0 });
         let linear = UnstableCoupling::of(&rest, &scales, depth, preview)?;
+        let motor_slopes = constant_motor_slopes(&robot, &x0, alpha[0] / h);
         Ok(Self {
             robot,
             roles,
@@ -141,6 +144,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             q_rest: x0.q_a,
             z_rest: z0,
             scales,
+            motor_slopes,
             coupling: linear,
             xi: vec![0.0; rest.unstable()],
             drive_error: vec![0.0; rest.unstable()],
@@ -330,7 +334,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let a = (1..self.beta.len()).fold(q * self.beta[0], |s, i| s + self.q[len - i] * self.beta[i]) / (h * h);
         let hist_m = (1..self.alpha.len()).fold(SVector::<f64, M>::zeros(), |s, i| s + self.q_m[len_m - i] * self.alpha[i]) / h;
         let mut x = State { q_a: q, q_m: self.q_m[len_m - 1], v_a: v, v_m: SVector::zeros() };
-        motor_positions(&self.robot, &self.roles, &mut x, &a, z, (c_v, hist_m), MAX_ITERATIONS).ok_or(StepError::NotFinite { t, what: "motor positions" })?;
+        motor_positions(&self.robot, &self.roles, &mut x, &a, z, (c_v, hist_m), self.motor_slopes.as_ref(), MAX_ITERATIONS)
+            .ok_or(StepError::NotFinite { t, what: "motor positions" })?;
         let a_m = (1..self.alpha.len()).fold(x.v_m * self.alpha[0], |s, i| s + self.v_m[len_m - i] * self.alpha[i]) / h;
         let u = self.robot.motor_torque(&x, &a_m);
         if !u.iter().all(|v| v.is_finite()) {

@@ -112,7 +112,7 @@ fn an_order_that_makes_a_decaying_mode_grow_is_refused_and_bdf2_taken() {
     println!("{refused}");
     assert!(frequencies_hz.iter().all(|f| *f > 10.0 && *f < 500.0), "{frequencies_hz:?}");
     let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
-    let (order, passed_over) = resolved_order(&robot, h, 4, &x0, &z[0]).unwrap();
+    let (order, passed_over) = resolved_order(&robot, h, 4, &x0).unwrap();
     assert_eq!((order, passed_over.as_ref()), (2, Some(&BoundaryError::Unresolved { order: 4, h, frequencies_hz: frequencies_hz.clone() })));
     let solution = solve_noncausal(&robot, h, order, &z, &guess, &options).unwrap();
     let errors = closed_loop_errors(&robot, h, solution.t[0], &solution.u, &solution.states, at);
