@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all check-generated test lint demo demo-industrial bench bench-million bench-peer bench-horizon-peer
+.PHONY: help venv generate generate-all check-generated test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
@@ -15,6 +15,7 @@ help:
 	@echo "make test                                      the whole test suite (what CI runs)"
 	@echo "make bench                                     criterion benchmarks of every generated robot"
 	@echo "make bench-million                             one million feedforward steps, each timed (out/million/report.json)"
+	@echo "make bench-preview                             the preview solver's step over demo-industrial's circle, five runs"
 	@echo "make bench-peer [SPEC=..] [TOL=..]             flexdae's step beside CasADi's fast_newton in C"
 	@echo "make bench-horizon-peer SPEC=.. REFERENCE=..   flexdae's noncausal solve beside CasADi's newton on the same window"
 
@@ -71,6 +72,11 @@ bench:
 # p99.9 and maximum, the constraint residual, torques and resident memory.
 bench-million:
 	cargo bench -p flexdae-benches --bench million_steps
+
+# The preview solver's step over the whole circle of demo-industrial, five runs:
+# per run the median, p99 and maximum, and the maximum of each sample's fastest run.
+bench-preview:
+	cargo bench -p flexdae-benches --bench preview_steps
 
 # flexdae's backward-Euler step beside the same step built with CasADi's
 # fast_newton rootfinder, generated to C and compiled -O3 -march=native, on the

@@ -262,9 +262,11 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     }
 
     /// The next arm positions: the kept elastic combinations, the unstable
-    /// coordinates at `target`, the outputs at `z`.
+    /// coordinates at `target`, the outputs at `z`. A simplified Newton: the
+    /// matrix of the first iteration is kept while the steps shrink fast, and
+    /// the later iterations evaluate only the residual.
     fn positions(&self, z: &SVector<f64, M>, target: &[f64; N], t: f64) -> Result<(SVector<f64, N>, usize, [f64; N]), StepError> {
-        let (h, n_u, free) = (self.h, self.scratch.len(), N - M);
+        let h = self.h;
         let len = self.q.len();
         let hist_v = (1..self.alpha.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + self.q[len - i] * self.alpha[i]);
         let hist_a = (1..self.beta.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + self.q[len - i] * self.beta[i]);
@@ -273,39 +275,26 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let mut q = (0..=degree).fold(SVector::<f64, N>::zeros(), |s, j| s + self.q[len - 1 - j] * w[j]);
         let (c_v, c_a) = (self.alpha[0] / h, self.beta[0] / (h * h));
         let mut previous = f64::INFINITY;
+        let mut kept: Option<Lu<N>> = None;
         for iteration in 1..=MAX_ITERATIONS {
             let x = State { q_a: q, q_m: self.q_m[self.q_m.len() - 1], v_a: (q * self.alpha[0] + hist_v) / h, v_m: SVector::zeros() };
             let a = (q * self.beta[0] + hist_a) / (h * h);
-            let system = self.robot.newton_system(&x, &a, c_v, c_a, z, &Trig::of(&q));
-            let (mut f, mut jacobian) = (SVector::<f64, N>::zeros(), SMatrix::<f64, N, N>::zeros());
-            for r in 0..free - n_u {
-                for (e, &k) in self.roles.elastic().iter().enumerate() {
-                    let weight = self.coupling.kept[(r, e)] / self.scales[e];
-                    f[r] += weight * system.r[k];
-                    for c in 0..N {
-                        jacobian[(r, c)] += weight * system.newton_matrix[(k, c)];
+            let trig = Trig::of(&q);
+            let (lu, (r, output_error)) = match kept {
+                Some(lu) => (lu, self.robot.newton_residual(&x, &a, z, &trig)),
+                None => {
+                    let system = self.robot.newton_system(&x, &a, c_v, c_a, z, &trig);
+                    let matrix = self.iteration_matrix(&system.newton_matrix, &system.dz_dq_a);
+                    if !matrix.iter().all(|v| v.is_finite()) {
+                        return Err(StepError::NotFinite { t, what: "model evaluation" });
                     }
+                    (Lu::new(matrix).ok_or(StepError::Singular { t })?, (system.r, system.output_error))
                 }
-            }
-            if n_u > 0 {
-                let deviation = q - self.q_rest;
-                let block = &self.coupling.unstable_of_sample[0];
-                for r in 0..n_u {
-                    let row = free - n_u + r;
-                    f[row] = (0..N).map(|c| block[(r, c)] * deviation[c]).sum::<f64>() - target[r];
-                    for c in 0..N {
-                        jacobian[(row, c)] = block[(r, c)];
-                    }
-                }
-            }
-            for i in 0..M {
-                f[free + i] = system.output_error[i];
-                jacobian.set_row(free + i, &system.dz_dq_a.row(i));
-            }
-            if !(f.iter().chain(jacobian.iter()).all(|v| v.is_finite())) {
+            };
+            let f = self.iteration_residual(&r, &output_error, &q, target);
+            if !f.iter().all(|v| v.is_finite()) {
                 return Err(StepError::NotFinite { t, what: "model evaluation" });
             }
-            let lu = Lu::new(jacobian).ok_or(StepError::Singular { t })?;
             let mut step = lu.solve(&f);
             let size = step.amax();
             if size > MAX_STEP {
@@ -313,16 +302,67 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             }
             q -= step;
             let scale = q.amax().max(1.0);
-            if size <= 128.0 * f64::EPSILON * scale || (size >= 0.5 * previous && size <= 1e-10 * scale) {
+            let stagnating = size >= 0.5 * previous;
+            if size <= 128.0 * f64::EPSILON * scale || (stagnating && size <= 1e-10 * scale) {
                 let mut elastic = [0.0; N];
                 for (e, &k) in self.roles.elastic().iter().enumerate() {
-                    elastic[e] = system.r[k] / self.scales[e];
+                    elastic[e] = r[k] / self.scales[e];
                 }
                 return Ok((q, iteration, elastic));
             }
+            // a kept matrix that contracts slowly is renewed
+            kept = (!stagnating).then_some(lu);
             previous = size;
         }
         Err(StepError::NotConverged { t, iterations: MAX_ITERATIONS, residual: previous })
+    }
+
+    /// The rows of the step's Newton iteration: the kept elastic combinations
+    /// (scaled), the unstable coordinates less their target, the output errors.
+    fn iteration_residual(&self, r: &SVector<f64, N>, output_error: &SVector<f64, M>, q: &SVector<f64, N>, target: &[f64; N]) -> SVector<f64, N> {
+        let (n_u, free) = (self.scratch.len(), N - M);
+        let mut f = SVector::<f64, N>::zeros();
+        for row in 0..free - n_u {
+            for (e, &k) in self.roles.elastic().iter().enumerate() {
+                f[row] += self.coupling.kept[(row, e)] / self.scales[e] * r[k];
+            }
+        }
+        if n_u > 0 {
+            let (deviation, block) = (q - self.q_rest, &self.coupling.unstable_of_sample[0]);
+            for i in 0..n_u {
+                f[free - n_u + i] = (0..N).map(|c| block[(i, c)] * deviation[c]).sum::<f64>() - target[i];
+            }
+        }
+        for i in 0..M {
+            f[free + i] = output_error[i];
+        }
+        f
+    }
+
+    /// The matrix of the step's Newton iteration, row for row as [`Preview::iteration_residual`].
+    fn iteration_matrix(&self, newton_matrix: &SMatrix<f64, N, N>, dz_dq_a: &SMatrix<f64, M, N>) -> SMatrix<f64, N, N> {
+        let (n_u, free) = (self.scratch.len(), N - M);
+        let mut jacobian = SMatrix::<f64, N, N>::zeros();
+        for row in 0..free - n_u {
+            for (e, &k) in self.roles.elastic().iter().enumerate() {
+                let weight = self.coupling.kept[(row, e)] / self.scales[e];
+                for c in 0..N {
+                    jacobian[(row, c)] += weight * newton_matrix[(k, c)];
+                }
+            }
+        }
+        if n_u > 0 {
+            let block = &self.coupling.unstable_of_sample[0];
+            for i in 0..n_u {
+                for c in 0..N {
+                    jacobian[(free - n_u + i, c)] = block[(i, c)];
+                }
+            }
+        }
+        for i in 0..M {
+            jacobian.set_row(free + i, &dz_dq_a.row(i));
+        }
+        jacobian
     }
 
     /// The motor positions from the actuated rows at the arm positions `q`,
