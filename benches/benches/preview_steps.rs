@@ -45,12 +45,12 @@ fn main() {
     for run in 1..=RUNS {
         let mut preview = solver.clone();
         let mut times = Vec::with_capacity(steps);
-        for k in 0..steps {
+        for (k, spent) in iterations.iter_mut().enumerate() {
             let zk = ahead(k + 1);
             let started = Instant::now();
             let sample = preview.step(black_box(&zk));
             times.push(started.elapsed().as_secs_f64() * 1e6);
-            iterations[k] = sample.expect("step").iterations;
+            *spent = sample.expect("step").iterations;
         }
         for (f, t) in fastest.iter_mut().zip(&times) {
             *f = f.min(*t);
