@@ -8,6 +8,7 @@ pub mod analysis;
 pub mod batch;
 pub mod experiment;
 pub mod hold;
+pub mod identification;
 pub mod inversion_experiment;
 pub mod linearised;
 pub mod path;
