@@ -10,6 +10,7 @@ mod demo;
 mod demo_industrial;
 mod eval;
 mod ffw;
+mod identify;
 mod robot;
 mod zeros;
 
@@ -156,6 +157,24 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Estimate model parameters from motor data (torques and motor positions) by output error; writes a parameter file for --parameters
+    Identify {
+        /// Robot spec (YAML); its values are the fit's start.
+        #[arg(long)]
+        spec: PathBuf,
+        /// Motor data (CSV): header t,u1..uM,qm1..qmM, optionally ,vm1..vmM; constant sample time, starting at rest.
+        #[arg(long)]
+        data: PathBuf,
+        /// The parameters to estimate (comma separated names, e.g. rb3.mass).
+        #[arg(long, value_delimiter = ',', required = true)]
+        parameters: Vec<String>,
+        /// Parameter file to write: {"parameters": {..}, "std": {..}}.
+        #[arg(long)]
+        out: PathBuf,
+        /// BDF order of the arm simulation.
+        #[arg(long, default_value_t = 4)]
+        order: usize,
+    },
     /// Run the paper's simulation example: table, results.json, CSV signals and plots.
     Demo {
         /// Experiment file (YAML).
@@ -184,6 +203,9 @@ fn main() -> ExitCode {
             analyze::run(&analyze::Request { spec: &spec, configuration: &configuration, out: out.as_deref(), json })
         }
         Command::Demo { experiment, out, parameters } => demo::run_demo(&experiment, &out, parameters.as_deref()),
+        Command::Identify { spec, data, parameters, out, order } => {
+            identify::run(&identify::Request { spec: &spec, data: &data, parameters: &parameters, out: &out, order })
+        }
         Command::DemoIndustrial { experiment, out } => demo_industrial::run(&experiment, &out),
         Command::Bench { spec, h, order, steps, repeats, export, tolerance, parameters } => {
             bench::run(&bench::Request { spec: &spec, h, order, steps, repeats, tolerance, export: export.as_deref(), parameters: parameters.as_deref() })

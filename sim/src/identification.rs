@@ -21,6 +21,7 @@ use flexdae_solver::RowRoles;
 use flexdae_solver::linalg::Lu;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use std::fmt;
+use std::path::Path;
 
 /// Motor data sampled at `h`: row `n` at `t_n = n h`, the torque `u[n]`
 /// held over `[t_n, t_n+1)`.
@@ -32,6 +33,8 @@ pub struct MotorData<const M: usize> {
     pub u: Vec<SVector<f64, M>>,
     /// Motor positions.
     pub q_m: Vec<SVector<f64, M>>,
+    /// Motor speeds, if measured (else central differences of the positions).
+    pub v_m: Option<Vec<SVector<f64, M>>>,
 }
 
 /// Settings of the fit.
@@ -158,7 +161,7 @@ pub fn predicted_torques<R: Model<N, M>, const N: usize, const M: usize>(
     let mut torques = Vec::with_capacity(data.q_m.len().saturating_sub(2));
     for n in 1..data.q_m.len() - 1 {
         let q_m = data.q_m[n];
-        let v_m = (data.q_m[n + 1] - data.q_m[n - 1]) / (2.0 * h);
+        let v_m = data.v_m.as_ref().map_or_else(|| (data.q_m[n + 1] - data.q_m[n - 1]) / (2.0 * h), |v| v[n]);
         let a_m = (data.q_m[n + 1] - data.q_m[n] * 2.0 + data.q_m[n - 1]) / (h * h);
         let len = q.len();
         let hist_q = (1..=order).fold(SVector::<f64, N>::zeros(), |s, i| s + q[len - i] * alpha[i]);
@@ -228,7 +231,7 @@ fn check<const M: usize>(data: &MotorData<M>) -> Result<(), IdentifyError> {
     if !(data.h.is_finite() && data.h > 0.0) {
         return Err(IdentifyError::Data(format!("the sample time must be > 0 (got {})", data.h)));
     }
-    if data.u.len() != data.q_m.len() || data.u.len() < 8 {
+    if data.u.len() != data.q_m.len() || data.v_m.as_ref().is_some_and(|v| v.len() != data.u.len()) || data.u.len() < 8 {
         return Err(IdentifyError::Data(format!("need at least 8 samples of torque and position alike (got {} and {})", data.u.len(), data.q_m.len())));
     }
     if let Some(n) = data.u.iter().zip(&data.q_m).position(|(u, q)| !(flexdae_model::all_finite(u) && flexdae_model::all_finite(q))) {
@@ -327,7 +330,7 @@ pub fn measured<const M: usize>(data: &MotorData<M>, torque_noise: f64, resoluti
         return Err(format!("the encoder resolution must be > 0 (got {resolution})"));
     }
     let q_m = data.q_m.iter().map(|q| q.map(|v| (v / resolution).round() * resolution)).collect();
-    Ok(MotorData { h: data.h, u, q_m })
+    Ok(MotorData { h: data.h, u, q_m, v_m: data.v_m.clone() })
 }
 
 /// An identification run: each motor follows `q_m0 + amplitude sin^2(pi t /
@@ -364,5 +367,57 @@ pub fn excitation_run<R: Model<N, M>, const N: usize, const M: usize>(
         q_m.push(measured);
         sim.advance(&torque, h, 1).map_err(|e| format!("plant at t = {t:.4} s: {e}"))?;
     }
-    Ok(MotorData { h, u, q_m })
+    Ok(MotorData { h, u, q_m, v_m: None })
+}
+
+/// Read motor data for `M` motors from `path`: a header `t,u1..uM,qm1..qmM`
+/// and optionally `vm1..vmM`, one row per sample at a constant sample time.
+/// Every problem names the file and the line.
+pub fn read_motor_data<const M: usize>(path: &Path) -> Result<MotorData<M>, String> {
+    let source = path.display().to_string();
+    let columns = |prefix: &'static str| (1..=M).map(move |i| format!("{prefix}{i}"));
+    let expected: Vec<String> = std::iter::once("t".to_owned()).chain(columns("u")).chain(columns("qm")).collect();
+    let with_speeds: Vec<String> = expected.iter().cloned().chain(columns("vm")).collect();
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| format!("{source}: {e}"))?;
+    let header: Vec<String> = reader.headers().map_err(|e| format!("{source}: {e}"))?.iter().map(str::to_owned).collect();
+    let speeds = header == with_speeds;
+    if !(speeds || header == expected) {
+        return Err(format!("{source}: header must be '{}' (optionally with ',{}'), got '{}'", expected.join(","), columns("vm").collect::<Vec<_>>().join(","), header.join(",")));
+    }
+    let (mut t, mut u, mut q_m, mut v_m) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (k, record) in reader.records().enumerate() {
+        let line = k + 2;
+        let record = record.map_err(|e| format!("{source}: line {line}: {e}"))?;
+        let values: Vec<f64> = record
+            .iter()
+            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
+            .collect::<Option<_>>()
+            .ok_or_else(|| format!("{source}: line {line}: every value must be a finite number"))?;
+        t.push(values[0]);
+        u.push(SVector::from_column_slice(&values[1..=M]));
+        q_m.push(SVector::from_column_slice(&values[M + 1..=2 * M]));
+        if speeds {
+            v_m.push(SVector::from_column_slice(&values[2 * M + 1..]));
+        }
+    }
+    if t.len() < 8 {
+        return Err(format!("{source}: needs at least 8 samples (has {})", t.len()));
+    }
+    let h = t[1] - t[0];
+    if let Some(k) = (0..t.len()).find(|&k| !(h > 0.0 && (t[k] - t[0] - k as f64 * h).abs() <= 1e-6 * h)) {
+        return Err(format!("{source}: line {}: t = {} is not on the sample grid of h = {h} from t = {}", k + 2, t[k], t[0]));
+    }
+    Ok(MotorData { h, u, q_m, v_m: speeds.then_some(v_m) })
+}
+
+/// `data` as the CSV that [`read_motor_data`] reads (all digits).
+pub fn motor_data_csv<const M: usize>(data: &MotorData<M>) -> String {
+    let names = |prefix: &str| (1..=M).map(|i| format!(",{prefix}{i}")).collect::<String>();
+    let mut text = format!("t{}{}{}\n", names("u"), names("qm"), if data.v_m.is_some() { names("vm") } else { String::new() });
+    for n in 0..data.u.len() {
+        let speeds = data.v_m.as_ref().map(|v| v[n]);
+        let row = data.u[n].iter().chain(data.q_m[n].iter()).chain(speeds.iter().flat_map(|v| v.iter())).map(|v| format!(",{v:e}")).collect::<String>();
+        text.push_str(&format!("{:e}{row}\n", n as f64 * data.h));
+    }
+    text
 }
