@@ -37,3 +37,17 @@ paper:
   - {method: dae-bdf1, h: 0.001, case: nominal, max_path_error_mm: 0.64}
   - {method: fjffw, h: 0.0005, case: nominal, max_path_error_mm: 1.74}
   - {method: fjffw, h: 0.0005, case: load, max_path_error_mm: 2.82}
+# Payload identification for the tool-mass error cases: before the
+# feedforward, the motors swing the real robot (the plant, its tool 10 kg
+# off) through 0.2 rad at 0.75 and 1.1 Hz for 4 s under the motor PID; the
+# controller measures the torques (with white noise of 1 % of each motor's
+# peak) and the motor positions (a 20-bit encoder behind a gear ratio of
+# 100), identifies the tool mass and computes the feedforward with it
+# (methods dae-bdf1-identified and dae-bdf4-identified).
+identification:
+  amplitude: 0.2
+  frequencies: [0.75, 1.1]
+  duration: 4.0
+  torque_noise: 0.01
+  encoder_resolution: 5.992e-8
+  seed: 1

@@ -4,8 +4,9 @@ use crate::robot::{Resolved, resolve};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::natural_frequencies;
-use flexdae_sim::experiment::{CaseResult, Experiment, Models, convergence_study, run_all};
+use flexdae_sim::experiment::{CaseResult, Experiment, IdentificationSpec, Models, convergence_study, run_all};
 use flexdae_sim::path::CirclePath;
+use flexdae_sim::payload::{IdentifiedMass, identified_cases};
 use flexdae_sim::pid::PidGains;
 use flexdae_sim::report::{self, Series};
 use flexdae_solver::initial_state_at_rest;
@@ -55,23 +56,31 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
     eprint!("{summary}");
     let models = Models { robot, flexible_joint: fj };
     let clock = std::time::Instant::now();
-    let (path, results) = run_all::<R, J, N, M, NJ, MJ>(experiment, &models, |r, done, total| {
+    let report_case = |r: &CaseResult, count: String| {
         eprintln!(
-            "[{done:>2}/{total}] {:<9} h = {:.1} ms, tool {:+.0} kg: max path error {:.6} mm ({:.2} s)",
+            "[{count}] {:<9} h = {:.1} ms, tool {:+.0} kg: max path error {:.6} mm ({:.2} s)",
             r.method,
             r.h * 1e3,
             r.tool_mass_delta_kg,
             r.max_path_error_mm,
             clock.elapsed().as_secs_f64()
         );
-    })?;
+    };
+    let (path, mut results) = run_all::<R, J, N, M, NJ, MJ>(experiment, &models, |r, done, total| report_case(r, format!("{done:>2}/{total}")))?;
+    let mut identified = Vec::new();
+    if let Some(spec) = &experiment.identification {
+        let (masses, cases) = identified_cases(experiment, spec, &models.robot, |r| report_case(r, "identified".into()))?;
+        let _ = writeln!(summary, "\n{}", identification_text(experiment, spec, &masses));
+        results.extend(cases);
+        identified = masses;
+    }
     let table = report::table(&results, &experiment.paper);
     let _ = writeln!(summary, "\n{table}");
     let study = convergence_study(experiment, &models.robot, experiment.sample_times[0], &[1, 2, 3, 4])?;
     let _ = writeln!(summary, "{}", report::convergence_table(&study));
     report::write(&demo.out.join("convergence.json"), &(serde_json::to_string_pretty(&study).map_err(|e| e.to_string())? + "\n"))?;
     let out = demo.out;
-    report::write(&out.join("results.json"), &report::results_json(&results))?;
+    report::write(&out.join("results.json"), &report::results_json(&results, &identified))?;
     report::write(&out.join("table.txt"), &summary)?;
     for r in &results {
         if let Some(outcome) = &r.outcome {
@@ -86,6 +95,28 @@ fn run<R: Model<N, M>, J: Model<NJ, MJ>, const N: usize, const M: usize, const N
         clock.elapsed().as_secs_f64()
     );
     Ok(summary)
+}
+
+/// What the identification found, a line per plant.
+fn identification_text(experiment: &Experiment, spec: &IdentificationSpec, masses: &[IdentifiedMass]) -> String {
+    let mut text = format!(
+        "tool mass identified ({}) from {} s of excitation ({} rad at {:?} Hz) under the motor PID, torque noise {} of the peak, encoder {:.2e} rad:",
+        experiment.tool_mass_parameter, spec.duration, spec.amplitude, spec.frequencies, spec.torque_noise, spec.encoder_resolution
+    );
+    for m in masses {
+        let _ = write!(
+            text,
+            "\n  plant {:+.0} kg ({} kg): {:.4} +- {:.4} kg (off by {:+.4}); without the noise {:.5} kg (off by {:+.5})",
+            m.tool_mass_delta_kg,
+            m.plant_kg,
+            m.estimate_kg,
+            m.std_kg,
+            m.estimate_kg - m.plant_kg,
+            m.noise_free_kg,
+            m.noise_free_kg - m.plant_kg
+        );
+    }
+    text
 }
 
 /// The robot's rest state and modes, and the PID gains designed from them.

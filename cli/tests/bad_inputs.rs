@@ -47,6 +47,10 @@ fn command_for(kind: &str, file: &str, scratch: &Path) -> Vec<String> {
                 file,
             ])
         }
+        "motor-data" => {
+            let estimate = scratch.join("P.json").display().to_string();
+            owned(&["identify", "--spec", "robot-specs/planar5dof.yaml", "--data", file, "--parameters", "rb3.mass", "--out", &estimate])
+        }
         other => panic!("no command for {other}"),
     }
 }
@@ -82,7 +86,7 @@ fn every_bad_input_is_refused_with_the_file_and_what_is_wrong() {
     let manifest = std::fs::read_to_string(repo().join("tests/bad-inputs/expected.tsv")).unwrap();
     let cases: Vec<(&str, &str)> = manifest.lines().filter(|l| !l.starts_with('#')).map(|l| l.split_once('\t').unwrap()).collect();
     // every file of the corpus is in the manifest
-    for kind in ["references", "states", "experiments", "specs", "parameters"] {
+    for kind in ["references", "states", "experiments", "specs", "parameters", "motor-data"] {
         for entry in std::fs::read_dir(repo().join("tests/bad-inputs").join(kind)).unwrap() {
             let name = format!("{kind}/{}", entry.unwrap().file_name().to_string_lossy());
             assert!(cases.iter().any(|(path, _)| *path == name), "{name} is not in expected.tsv");

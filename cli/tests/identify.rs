@@ -40,7 +40,8 @@ fn the_tool_mass_is_identified_and_the_file_feeds_the_feedforward() {
     let dir = tempfile::tempdir().unwrap();
     let data = write_data(dir.path());
     let out = dir.path().join("P.json");
-    let args = ["identify", "--spec", "robot-specs/planar5dof.yaml", "--data", data.to_str().unwrap(), "--parameters", "rb3.mass", "--out", out.to_str().unwrap()];
+    let args =
+        ["identify", "--spec", "robot-specs/planar5dof.yaml", "--data", data.to_str().unwrap(), "--parameters", "rb3.mass", "--out", out.to_str().unwrap()];
     let output = flexdae(&args);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();

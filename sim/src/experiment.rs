@@ -44,6 +44,28 @@ pub struct Experiment {
     /// The paper's figures, printed beside the results.
     #[serde(default)]
     pub paper: Vec<PaperFigure>,
+    /// Identification of the tool mass before the feedforward, for the cases
+    /// with a tool-mass error (`crate::payload`).
+    #[serde(default)]
+    pub identification: Option<IdentificationSpec>,
+}
+
+/// The identification run and what the controller measures of it.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IdentificationSpec {
+    /// Each motor's excursion, rad.
+    pub amplitude: f64,
+    /// Each motor's frequency, Hz.
+    pub frequencies: Vec<f64>,
+    /// Duration of the run, s.
+    pub duration: f64,
+    /// Standard deviation of the torque noise, a fraction of each motor's peak torque.
+    pub torque_noise: f64,
+    /// Encoder resolution of the motor positions, rad.
+    pub encoder_resolution: f64,
+    /// Seed of the noise.
+    pub seed: u64,
 }
 
 /// The circle and its motion profile.
@@ -140,6 +162,17 @@ impl Experiment {
         }
         if self.points_per_sample == 0 {
             return Err("points_per_sample: must be at least 1".into());
+        }
+        if let Some(id) = &self.identification {
+            positive("identification.amplitude", id.amplitude)?;
+            positive("identification.duration", id.duration)?;
+            positive("identification.encoder_resolution", id.encoder_resolution)?;
+            for f in &id.frequencies {
+                positive("identification.frequencies", *f)?;
+            }
+            if !(id.torque_noise.is_finite() && id.torque_noise >= 0.0) {
+                return Err(format!("identification.torque_noise: must be >= 0 (got {})", id.torque_noise));
+            }
         }
         Ok(())
     }
@@ -254,8 +287,7 @@ where
     let mass_index = R::INFO
         .parameter_index(&experiment.tool_mass_parameter)
         .ok_or_else(|| format!("tool_mass_parameter: the robot has no parameter {}", experiment.tool_mass_parameter))?;
-    let motor_inertia: Vec<f64> = models.robot.dynamics_terms(&flexdae_model::State::zeros()).m_m.iter().copied().collect();
-    let gains: [PidGains; M] = std::array::from_fn(|j| PidGains::triple_pole(motor_inertia[j], experiment.pid.bandwidth));
+    let gains = pid_gains(experiment, &models.robot);
 
     let methods = [Method::Dae(1), Method::Dae(experiment.best_order), Method::FlexibleJoint, Method::PidOnly];
     let total = methods.len() * experiment.sample_times.len() * experiment.tool_mass_deltas.len();
@@ -288,29 +320,74 @@ where
             };
             let feedforward_seconds = clock.elapsed().as_secs_f64();
             for &delta in &experiment.tool_mass_deltas {
-                let mut params = models.robot.parameters().to_vec();
-                params[mass_index] += delta;
-                let plant = R::from_parameters(&params).map_err(|e| e.to_string())?;
-                let setup = LoopSetup { h, pid: Some(&gains), motion_end, points: experiment.points_per_sample, accuracy: Accuracy::default(), start: 0.0 };
-                let outcome = closed_loop(plant, &guess, &path, &map, &refs, &setup).map_err(|e| format!("{} h={h} tool {delta:+} kg: {e}", method.name()))?;
-                let result = CaseResult {
-                    method: method.name(),
-                    h,
-                    tool_mass_delta_kg: delta,
-                    hold: hold.name().into(),
-                    max_path_error_mm: outcome.max_path_error_motion * 1e3,
-                    max_path_error_whole_run_mm: outcome.max_path_error_whole_run * 1e3,
-                    max_constraint_residual_m: if method == Method::PidOnly { f64::NAN } else { refs.max_constraint_residual },
-                    newton_iterations_mean: refs.mean_iterations,
-                    feedforward_seconds,
-                    outcome: Some(outcome),
-                };
+                let plant = with_tool_mass_delta(&models.robot, mass_index, delta)?;
+                let case = Case { method: method.name(), hold, h, tool_mass_delta_kg: delta, feedforward_seconds };
+                let mut result = run_case(experiment, (&guess, &path, &map), &gains, &refs, plant, case)?;
+                if method == Method::PidOnly {
+                    result.max_constraint_residual_m = f64::NAN;
+                }
                 progress(&result, results.len() + 1, total);
                 results.push(result);
             }
         }
     }
     Ok((path, results))
+}
+
+/// The motor PIDs of the experiment: three poles at `-pid.bandwidth` on each motor inertia.
+pub fn pid_gains<R: Model<N, M>, const N: usize, const M: usize>(experiment: &Experiment, robot: &R) -> [PidGains; M] {
+    let motor_inertia = robot.dynamics_terms(&flexdae_model::State::zeros()).m_m;
+    std::array::from_fn(|j| PidGains::triple_pole(motor_inertia[j], experiment.pid.bandwidth))
+}
+
+/// The model with its tool mass (the parameter at `mass_index`) `delta` kg off.
+pub fn with_tool_mass_delta<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, mass_index: usize, delta: f64) -> Result<R, String> {
+    let mut params = robot.parameters().to_vec();
+    params[mass_index] += delta;
+    R::from_parameters(&params).map_err(|e| e.to_string())
+}
+
+/// What names a closed-loop case.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Method name.
+    pub method: String,
+    /// Hold rule of the feedforward.
+    pub hold: Hold,
+    /// Sample time.
+    pub h: f64,
+    /// Tool-mass error of the plant.
+    pub tool_mass_delta_kg: f64,
+    /// Time the feedforward took.
+    pub feedforward_seconds: f64,
+}
+
+/// One closed-loop case of the experiment: `plant` driven round the path
+/// (`guess`, `path`, `map` of [`Experiment::setup`]) by the references under
+/// the motor PID `gains`.
+pub fn run_case<P: Model<N, M>, const N: usize, const M: usize>(
+    experiment: &Experiment,
+    (guess, path, map): (&SVector<f64, N>, &CirclePath, &OutputMap<M>),
+    gains: &[PidGains; M],
+    refs: &References<M>,
+    plant: P,
+    case: Case,
+) -> Result<CaseResult, String> {
+    let (h, delta) = (case.h, case.tool_mass_delta_kg);
+    let setup = LoopSetup { h, pid: Some(gains), motion_end: path.duration(), points: experiment.points_per_sample, accuracy: Accuracy::default(), start: 0.0 };
+    let outcome = closed_loop(plant, guess, path, map, refs, &setup).map_err(|e| format!("{} h={h} tool {delta:+} kg: {e}", case.method))?;
+    Ok(CaseResult {
+        method: case.method,
+        h,
+        tool_mass_delta_kg: delta,
+        hold: case.hold.name().into(),
+        max_path_error_mm: outcome.max_path_error_motion * 1e3,
+        max_path_error_whole_run_mm: outcome.max_path_error_whole_run * 1e3,
+        max_constraint_residual_m: refs.max_constraint_residual,
+        newton_iterations_mean: refs.mean_iterations,
+        feedforward_seconds: case.feedforward_seconds,
+        outcome: Some(outcome),
+    })
 }
 
 /// Open-loop path error of one feedforward setting at several sample times.

@@ -382,7 +382,12 @@ pub fn read_motor_data<const M: usize>(path: &Path) -> Result<MotorData<M>, Stri
     let header: Vec<String> = reader.headers().map_err(|e| format!("{source}: {e}"))?.iter().map(str::to_owned).collect();
     let speeds = header == with_speeds;
     if !(speeds || header == expected) {
-        return Err(format!("{source}: header must be '{}' (optionally with ',{}'), got '{}'", expected.join(","), columns("vm").collect::<Vec<_>>().join(","), header.join(",")));
+        return Err(format!(
+            "{source}: header must be '{}' (optionally with ',{}'), got '{}'",
+            expected.join(","),
+            columns("vm").collect::<Vec<_>>().join(","),
+            header.join(",")
+        ));
     }
     let (mut t, mut u, mut q_m, mut v_m) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (k, record) in reader.records().enumerate() {
@@ -404,7 +409,10 @@ pub fn read_motor_data<const M: usize>(path: &Path) -> Result<MotorData<M>, Stri
         return Err(format!("{source}: needs at least 8 samples (has {})", t.len()));
     }
     let h = t[1] - t[0];
-    if let Some(k) = (0..t.len()).find(|&k| !(h > 0.0 && (t[k] - t[0] - k as f64 * h).abs() <= 1e-6 * h)) {
+    if h <= 0.0 {
+        return Err(format!("{source}: line 3: t = {} after t = {}: times must grow by a constant sample time", t[1], t[0]));
+    }
+    if let Some(k) = (0..t.len()).find(|&k| (t[k] - t[0] - k as f64 * h).abs() > 1e-6 * h) {
         return Err(format!("{source}: line {}: t = {} is not on the sample grid of h = {h} from t = {}", k + 2, t[k], t[0]));
     }
     Ok(MotorData { h, u, q_m, v_m: speeds.then_some(v_m) })

@@ -12,6 +12,7 @@ pub mod identification;
 pub mod inversion_experiment;
 pub mod linearised;
 pub mod path;
+pub mod payload;
 pub mod pid;
 pub mod plant;
 pub mod profile;

@@ -17,9 +17,10 @@ pub fn paper_figure<'a>(paper: &'a [PaperFigure], case: &CaseResult) -> Option<&
 /// The table of all cases, with the paper's figures where it has them.
 pub fn table(results: &[CaseResult], paper: &[PaperFigure]) -> String {
     let mut s = String::new();
+    let width = results.iter().map(|r| r.method.len()).max().unwrap_or(0).max(9);
     let _ = writeln!(
         s,
-        "{:<9} {:>6} {:>6} {:<10} {:>13} {:>13} {:>9} {:>10} {:>6}",
+        "{:<width$} {:>6} {:>6} {:<10} {:>13} {:>13} {:>9} {:>10} {:>6}",
         "method", "h [ms]", "dm[kg]", "hold", "max err [mm]", "+settle [mm]", "paper", "residual", "iters"
     );
     for r in results {
@@ -27,7 +28,7 @@ pub fn table(results: &[CaseResult], paper: &[PaperFigure]) -> String {
         let residual = if r.max_constraint_residual_m.is_nan() { "-".to_owned() } else { format!("{:.1e}", r.max_constraint_residual_m) };
         let _ = writeln!(
             s,
-            "{:<9} {:>6} {:>+6.0} {:<10} {:>13} {:>13} {:>9} {:>10} {:>6.2}",
+            "{:<width$} {:>6} {:>+6.0} {:<10} {:>13} {:>13} {:>9} {:>10} {:>6.2}",
             r.method,
             r.h * 1e3,
             r.tool_mass_delta_kg,
@@ -68,9 +69,9 @@ pub fn convergence_table(rows: &[crate::experiment::ConvergenceRow]) -> String {
     s
 }
 
-/// `results.json`.
-pub fn results_json(results: &[CaseResult]) -> String {
-    serde_json::to_string_pretty(&serde_json::json!({ "cases": results })).expect("results serialise") + "\n"
+/// `results.json`: the cases, and the identified tool masses.
+pub fn results_json(results: &[CaseResult], identification: &[crate::payload::IdentifiedMass]) -> String {
+    serde_json::to_string_pretty(&serde_json::json!({ "cases": results, "identification": identification })).expect("results serialise") + "\n"
 }
 
 /// File stem of a case's signals.
