@@ -272,9 +272,8 @@ pub fn identify<R: Model<N, M>, const N: usize, const M: usize>(
         }
         // e(values + delta) ~ e - S delta / scales = 0 in the least-squares sense
         let delta_scaled = svd.solve(&e, 0.0).map_err(|why| IdentifyError::Simulation(why.to_owned()))?;
-        let inverse = (sensitivities.transpose() * &sensitivities).try_inverse().ok_or(IdentifyError::NotConverged { iterations: iteration })?;
-        let variance = e.norm_squared() / (e.len() - values.len()).max(1) as f64;
-        let std_scaled: Vec<f64> = (0..values.len()).map(|k| (variance * inverse[(k, k)]).sqrt()).collect();
+        let covariance = newey_west(&sensitivities, &e, M).ok_or(IdentifyError::NotConverged { iterations: iteration })?;
+        let std_scaled: Vec<f64> = (0..values.len()).map(|k| covariance[(k, k)].max(0.0).sqrt()).collect();
         for (k, value) in values.iter_mut().enumerate() {
             *value += delta_scaled[k] * scales[k];
         }
@@ -288,6 +287,36 @@ pub fn identify<R: Model<N, M>, const N: usize, const M: usize>(
         }
     }
     Err(IdentifyError::NotConverged { iterations: options.max_iterations })
+}
+
+/// Lags of the residuals' correlation that the covariance takes in.
+const CORRELATION_LAGS: usize = 4;
+
+/// The covariance of the least-squares estimate with sensitivities `s` and
+/// residuals `e` (`motors` rows a sample) when neighbouring samples'
+/// residuals correlate, as they do here: each compared torque is the mean
+/// of two held ones (lag-one correlation 1/2, which doubles the variance
+/// against independent residuals), and the central differences of the
+/// quantised positions correlate over two samples. Newey and West's
+/// estimator, `(S^T S)^-1 Omega (S^T S)^-1` with `Omega` the scores'
+/// covariance over Bartlett-weighted lags.
+fn newey_west(s: &DMatrix<f64>, e: &DVector<f64>, motors: usize) -> Option<DMatrix<f64>> {
+    let p = s.ncols();
+    let samples = e.len() / motors;
+    // each sample's score g_n = sum over its rows of s_row e_row
+    let scores: Vec<DVector<f64>> =
+        (0..samples).map(|n| (0..motors).fold(DVector::zeros(p), |g, j| g + s.row(n * motors + j).transpose() * e[n * motors + j])).collect();
+    let mut omega = DMatrix::<f64>::zeros(p, p);
+    for lag in 0..=CORRELATION_LAGS {
+        let weight = 1.0 - lag as f64 / (CORRELATION_LAGS + 1) as f64;
+        for n in lag..samples {
+            let term = &scores[n] * scores[n - lag].transpose();
+            omega += if lag == 0 { term } else { (&term + term.transpose()) * weight };
+        }
+    }
+    let inverse = (s.transpose() * s).try_inverse()?;
+    let dof = samples as f64 / (samples - p.min(samples - 1)) as f64;
+    Some(&inverse * omega * &inverse * dof)
 }
 
 /// The parameter with the largest share of the direction the sensitivities

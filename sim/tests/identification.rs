@@ -42,16 +42,27 @@ fn the_tool_mass_comes_back_from_noise_free_motor_data() {
     }
 }
 
+/// Over twelve noise draws on one run, the estimates scatter as much as the
+/// standard deviation each fit reports.
 #[test]
-fn with_measurement_noise_the_estimate_is_within_its_standard_deviations() {
+fn with_measurement_noise_the_estimates_scatter_as_their_standard_deviation_says() {
     let robot = Planar5dof::nominal();
-    for (delta, seed) in [(-10.0, 1), (10.0, 2)] {
-        let data = measured(&excitation_data(delta), 0.01, ENCODER, seed).unwrap();
-        let estimate = identify(&robot, &data, &["rb3.mass"], &IdentifyOptions::default()).unwrap();
-        let (error, std) = (estimate.values[0] - (tool_mass().1 + delta), estimate.std[0]);
-        assert!(error.abs() < 4.0 * std, "tool {delta:+} kg: off by {error:.4} kg, {:.1} standard deviations", error / std);
-        assert!(std > 1e-3 && std < 0.05, "standard deviation {std:.4} kg");
-    }
+    let (run, plant_mass) = (excitation_data(10.0), tool_mass().1 + 10.0);
+    let fits: Vec<(f64, f64)> = (1..=12)
+        .map(|seed| {
+            let estimate = identify(&robot, &measured(&run, 0.01, ENCODER, seed).unwrap(), &["rb3.mass"], &IdentifyOptions::default()).unwrap();
+            (estimate.values[0] - plant_mass, estimate.std[0])
+        })
+        .collect();
+    let reported = fits.iter().map(|(_, s)| s).sum::<f64>() / fits.len() as f64;
+    let mean = fits.iter().map(|(e, _)| e).sum::<f64>() / fits.len() as f64;
+    let scatter = (fits.iter().map(|(e, _)| (e - mean).powi(2)).sum::<f64>() / (fits.len() - 1) as f64).sqrt();
+    let within_one = fits.iter().filter(|(e, s)| e.abs() <= *s).count();
+    eprintln!("reported {reported:.4} kg, scatter {scatter:.4} kg, mean error {mean:+.4} kg, {within_one} of 12 within one standard deviation");
+    assert!(reported > 1e-3 && reported < 0.05, "reported standard deviation {reported:.4} kg");
+    assert!((0.5..1.6).contains(&(scatter / reported)), "the estimates scatter by {scatter:.4} kg, the fits report {reported:.4} kg");
+    assert!(mean.abs() < 3.0 * reported / (fits.len() as f64).sqrt(), "mean error {mean:+.4} kg: biased");
+    assert!(within_one >= 5 && fits.iter().all(|(e, s)| e.abs() < 4.0 * s), "{within_one} of 12 within one standard deviation: {fits:?}");
 }
 
 #[test]
