@@ -14,7 +14,8 @@ fn analyze(spec: &str, extra: &[&str]) -> Output {
 
 #[test]
 fn the_paper_robot_as_json_with_its_bode_plots() {
-    let out = std::env::temp_dir().join(format!("flexdae-analyze-{}", std::process::id()));
+    let scratch = tempfile::Builder::new().prefix("flexdae-analyze-").tempdir().unwrap();
+    let out = scratch.path().join("plots");
     let output = analyze("planar5dof.yaml", &["--configuration", "0,0.3", "--json", "--out", out.to_str().unwrap()]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();

@@ -69,20 +69,22 @@ fn refused_cleanly(args: &[String], file: &str, expected: &str) -> Option<String
     (!ok).then(|| format!("{file}: exit {:?} after {elapsed:?}, stderr {stderr:?} (expected {expected:?})", output.status.code()))
 }
 
-fn scratch() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexdae-bad-inputs-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+/// A scratch folder (removed when dropped) with a states file and a reference at rest.
+fn scratch() -> tempfile::TempDir {
+    let scratch = tempfile::Builder::new().prefix("flexdae-bad-inputs-").tempdir().unwrap();
+    let dir = scratch.path();
     std::fs::write(dir.join("states.json"), "{\"states\": []}").unwrap();
     // the planar robot at rest at its start, 20 samples at 1 ms
     let (x, z) = (1.0 + 1.2 * 0.3_f64.cos(), -1.2 * 0.3_f64.sin());
     let rows: String = (0..20).map(|k| format!("{},{x},{z}\n", k as f64 * 0.001)).collect();
     std::fs::write(dir.join("rest.csv"), format!("t,z1,z2\n{rows}")).unwrap();
-    dir
+    scratch
 }
 
 #[test]
 fn every_bad_input_is_refused_with_the_file_and_what_is_wrong() {
-    let dir = scratch();
+    let scratch_dir = scratch();
+    let dir = scratch_dir.path();
     let manifest = std::fs::read_to_string(repo().join("tests/bad-inputs/expected.tsv")).unwrap();
     let cases: Vec<(&str, &str)> = manifest.lines().filter(|l| !l.starts_with('#')).map(|l| l.split_once('\t').unwrap()).collect();
     // every file of the corpus is in the manifest
@@ -114,7 +116,8 @@ fn every_bad_input_is_refused_with_the_file_and_what_is_wrong() {
 
 #[test]
 fn files_of_100_mb_are_refused_unread() {
-    let dir = scratch();
+    let scratch_dir = scratch();
+    let dir = scratch_dir.path();
     let big = "# padding\n".repeat(10 << 20);
     for (name, kind, expected) in [("big_spec.yaml", "specs", "a spec is a few kB"), ("big_experiment.yaml", "experiments", "an experiment file is a few kB")] {
         let path = dir.join(name);

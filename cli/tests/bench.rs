@@ -8,7 +8,8 @@ use std::process::Command;
 #[test]
 fn prints_the_timing_fields_and_exports_the_run() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    let export = std::env::temp_dir().join(format!("flexdae-bench-{}", std::process::id()));
+    let scratch = tempfile::Builder::new().prefix("flexdae-bench-").tempdir().unwrap();
+    let export = scratch.path().join("export");
     let out = Command::new(env!("CARGO_BIN_EXE_flexdae"))
         .args(["bench", "--spec"])
         .arg(repo.join("robot-specs/planar5dof.yaml"))

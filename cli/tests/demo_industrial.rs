@@ -9,8 +9,8 @@ use std::process::Command;
 #[test]
 fn stable_inversion_tracks_the_industrial_robot_where_causal_feedforward_fails() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    let dir = std::env::temp_dir().join(format!("flexdae-demo-industrial-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::Builder::new().prefix("flexdae-demo-industrial-").tempdir().unwrap();
+    let dir = scratch.path();
     // a quarter of a 20 mm circle, nominal tool only: the full experiment with shorter legs
     let full = std::fs::read_to_string(repo.join("experiments/industrial.yaml")).unwrap();
     let short = full

@@ -7,13 +7,12 @@ use flexdae_planar5dof::Planar5dof;
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
 use flexdae_spatial3r::Spatial3r;
 use nalgebra::{SVector, Vector3};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexdae-determinism-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A scratch folder, removed when dropped.
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("flexdae-determinism-{name}-")).tempdir().unwrap()
 }
 
 /// The reference as CSV (shortest round-trip digits, as the CLI reads them back exactly).
@@ -53,7 +52,8 @@ fn same_bits<const M: usize>(cli: &[Vec<f64>], library: &[SVector<f64, M>]) -> b
 
 #[test]
 fn the_causal_cli_is_the_library_bit_for_bit() {
-    let dir = scratch("causal");
+    let scratch_dir = scratch("causal");
+    let dir = scratch_dir.path();
     let robot = Planar5dof::nominal();
     let guess = Vector3::new(0.0, 0.3, 0.0);
     let h = 0.0005;
@@ -70,7 +70,8 @@ fn the_causal_cli_is_the_library_bit_for_bit() {
 
 #[test]
 fn the_noncausal_cli_is_the_library_bit_for_bit() {
-    let dir = scratch("noncausal");
+    let scratch_dir = scratch("noncausal");
+    let dir = scratch_dir.path();
     let robot = Spatial3r::nominal();
     let guess = SVector::<f64, 8>::from_fn(|k, _| if Spatial3r::INFO.motors.contains(&Spatial3r::INFO.dofs[k]) { 0.3 } else { 0.0 });
     let h = 0.0005;

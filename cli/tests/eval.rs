@@ -10,18 +10,16 @@ fn repo() -> PathBuf {
 }
 
 fn eval(spec: &Path, states: &str) -> Output {
-    let dir = scratch();
+    let scratch_dir = scratch();
+    let dir = scratch_dir.path();
     let states_path = dir.join("states.json");
     std::fs::write(&states_path, states).unwrap();
     Command::new(env!("CARGO_BIN_EXE_flexdae")).args(["eval", "--spec"]).arg(spec).arg("--states").arg(&states_path).output().unwrap()
 }
 
-fn scratch() -> PathBuf {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let dir = std::env::temp_dir().join(format!("flexdae-eval-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A scratch folder, removed when dropped.
+fn scratch() -> tempfile::TempDir {
+    tempfile::Builder::new().prefix("flexdae-eval-").tempdir().unwrap()
 }
 
 const STATE: &str = r#"{"q_a": [0.1, 0.3, -0.2], "q_m": [0.1, 0.3], "v_a": [0.5, -0.2, 0.1], "v_m": [0.4, 0.0], "a_a": [1, 2, 3]}"#;
@@ -56,7 +54,8 @@ fn evaluates_every_state_in_order() {
 fn parameters_come_from_the_spec_and_structure_picks_the_model() {
     let text = std::fs::read_to_string(planar()).unwrap();
     let heavier = text.replace("name: planar5dof", "name: my_arm").replace("mass: 200.0", "mass: 210.0");
-    let dir = scratch();
+    let scratch_dir = scratch();
+    let dir = scratch_dir.path();
     let spec = dir.join("my_arm.yaml");
     std::fs::write(&spec, heavier).unwrap();
     let states = format!(r#"{{"states": [{STATE}]}}"#);
@@ -73,7 +72,8 @@ fn parameters_come_from_the_spec_and_structure_picks_the_model() {
 fn a_spec_without_generated_model_names_the_command() {
     let text = std::fs::read_to_string(planar()).unwrap();
     let other = text.replace("{axis: ry, kind: elastic", "{axis: rx, kind: elastic");
-    let dir = scratch();
+    let scratch_dir = scratch();
+    let dir = scratch_dir.path();
     let spec = dir.join("other.yaml");
     std::fs::write(&spec, other).unwrap();
     let out = eval(&spec, &format!(r#"{{"states": [{STATE}]}}"#));

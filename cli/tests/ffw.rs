@@ -7,10 +7,9 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexdae-ffw-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A scratch folder, removed when dropped.
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("flexdae-ffw-{name}-")).tempdir().unwrap()
 }
 
 /// A 10 mm move in x over 0.2 s with a C4 polynomial, then rest; `far` moves out of reach at the end.
@@ -52,7 +51,8 @@ fn ffw(dir: &Path, reference: &str, h: &str, extra: &[&str]) -> (Output, PathBuf
 
 #[test]
 fn writes_one_row_per_sample_with_the_documented_header() {
-    let dir = scratch("ok");
+    let scratch_dir = scratch("ok");
+    let dir = scratch_dir.path();
     let (output, out) = ffw(&dir, &reference(0.001, 300, false), "0.001", &["--order", "3"]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let text = std::fs::read_to_string(out).unwrap();
@@ -72,7 +72,8 @@ fn writes_one_row_per_sample_with_the_documented_header() {
 
 #[test]
 fn a_failing_sample_is_named_and_the_samples_before_it_kept() {
-    let dir = scratch("far");
+    let scratch_dir = scratch("far");
+    let dir = scratch_dir.path();
     // the jump out of reach would be refused as rough before any solving
     let (output, out) = ffw(&dir, &reference(0.001, 50, true), "0.001", &["--allow-rough"]);
     assert_eq!(output.status.code(), Some(2));
@@ -86,7 +87,8 @@ fn a_failing_sample_is_named_and_the_samples_before_it_kept() {
 /// and time; `--allow-rough` solves it anyway, and the torque shows why not.
 #[test]
 fn a_glitch_in_the_reference_is_refused() {
-    let dir = scratch("glitch");
+    let scratch_dir = scratch("glitch");
+    let dir = scratch_dir.path();
     let clean = reference(0.001, 300, false);
     let glitched: String = clean
         .lines()
@@ -113,7 +115,8 @@ fn a_glitch_in_the_reference_is_refused() {
 
 #[test]
 fn a_reference_off_the_sample_grid_is_refused() {
-    let dir = scratch("grid");
+    let scratch_dir = scratch("grid");
+    let dir = scratch_dir.path();
     let (output, _) = ffw(&dir, &reference(0.001, 10, false), "0.0005", &[]);
     assert_eq!(output.status.code(), Some(2));
     let err = String::from_utf8_lossy(&output.stderr);
@@ -144,7 +147,8 @@ fn spatial3r_circle(dir: &Path, steps: usize) -> Vec<Vec<f64>> {
 /// its last velocity.
 #[test]
 fn a_non_minimum_phase_robot_is_pointed_to_stable_inversion() {
-    let dir = scratch("nmp");
+    let scratch_dir = scratch("nmp");
+    let dir = scratch_dir.path();
     let rows = spatial3r_circle(&dir, 20);
     let (last, before) = (&rows[rows.len() - 1], &rows[rows.len() - 2]);
     let mut reference = String::from("t,z1,z2,z3\n");
@@ -182,7 +186,8 @@ fn spatial3r_move(dir: &Path, h: f64) {
 /// causal feedforward cannot follow; the rows start at rest at `-T_pre`.
 #[test]
 fn noncausal_inverts_a_non_minimum_phase_move() {
-    let dir = scratch("noncausal");
+    let scratch_dir = scratch("noncausal");
+    let dir = scratch_dir.path();
     spatial3r_move(&dir, 0.0005);
     let run = |extra: &[&str]| ffw_of("spatial3r.yaml", &dir, "0.0005", extra).0;
     assert_eq!(run(&[]).status.code(), Some(2), "the causal feedforward should fail on this move");
@@ -216,7 +221,8 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
 /// noncausal solve says so and takes BDF 2.
 #[test]
 fn an_order_that_makes_internal_modes_grow_is_passed_over() {
-    let dir = scratch("unresolved");
+    let scratch_dir = scratch("unresolved");
+    let dir = scratch_dir.path();
     spatial3r_move(&dir, 0.002);
     let run = |extra: &[&str]| ffw_of("spatial3r.yaml", &dir, "0.002", extra).0;
     let refused = run(&["--noncausal", "--order", "4", "--post-actuation", "0.05"]);
@@ -236,7 +242,8 @@ fn an_order_that_makes_internal_modes_grow_is_passed_over() {
 /// with the others the fixed guesses reach; with it, nothing is added.
 #[test]
 fn the_rest_state_branch_taken_is_named() {
-    let dir = scratch("branch");
+    let scratch_dir = scratch("branch");
+    let dir = scratch_dir.path();
     std::fs::write(dir.join("z.csv"), reference(0.001, 50, false)).unwrap();
     let (output, _) = ffw_of("planar5dof.yaml", &dir, "0.001", &[]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
@@ -252,7 +259,8 @@ fn the_rest_state_branch_taken_is_named() {
 /// exceeds is named with its samples, times and worst value.
 #[test]
 fn exceeded_motor_limits_are_reported() {
-    let dir = scratch("limits");
+    let scratch_dir = scratch("limits");
+    let dir = scratch_dir.path();
     let spec = std::fs::read_to_string(repo().join("robot-specs/planar5dof.yaml")).unwrap();
     let limited = spec.replace("motor: {inertia: 100.0}", "motor: {inertia: 100.0, torque_limit: 2000.0, speed_limit: 0.5}");
     assert_eq!(limited.matches("torque_limit").count(), 2);
@@ -279,7 +287,8 @@ fn exceeded_motor_limits_are_reported() {
 /// written into it, to the bit; the standard deviations are optional.
 #[test]
 fn a_parameter_file_overrides_the_spec_as_an_edited_spec_would() {
-    let dir = scratch("parameters");
+    let scratch_dir = scratch("parameters");
+    let dir = scratch_dir.path();
     let spec = std::fs::read_to_string(repo().join("robot-specs/planar5dof.yaml")).unwrap();
     assert_eq!(spec.matches("mass: 200.0").count(), 1, "rb3's mass");
     std::fs::write(dir.join("heavier.yaml"), spec.replace("mass: 200.0", "mass: 210.5")).unwrap();
