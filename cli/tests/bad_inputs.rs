@@ -98,7 +98,7 @@ fn every_bad_input_is_refused_with_the_file_and_what_is_wrong() {
     for (path, expected) in &cases {
         let file = format!("tests/bad-inputs/{path}");
         let kind = path.split('/').next().unwrap();
-        failures.extend(refused_cleanly(&command_for(kind, &file, &dir), &file, expected));
+        failures.extend(refused_cleanly(&command_for(kind, &file, dir), &file, expected));
     }
     // the shared spec fixtures, through the command line
     let mut fixtures = 0;
@@ -106,7 +106,7 @@ fn every_bad_input_is_refused_with_the_file_and_what_is_wrong() {
         let file = format!("tests/specs/invalid/{}", entry.unwrap().file_name().to_string_lossy());
         let text = std::fs::read_to_string(repo().join(&file)).unwrap();
         let expected = text.lines().next().unwrap().trim_start_matches("# expect: ").to_owned();
-        failures.extend(refused_cleanly(&command_for("specs", &file, &dir), &file, &expected));
+        failures.extend(refused_cleanly(&command_for("specs", &file, dir), &file, &expected));
         fixtures += 1;
     }
     println!("{} bad inputs and {fixtures} invalid spec fixtures refused", cases.len());
@@ -123,7 +123,7 @@ fn files_of_100_mb_are_refused_unread() {
         let path = dir.join(name);
         std::fs::write(&path, &big).unwrap();
         let file = path.display().to_string();
-        let failure = refused_cleanly(&command_for(kind, &file, &dir), &file, expected);
+        let failure = refused_cleanly(&command_for(kind, &file, dir), &file, expected);
         std::fs::remove_file(&path).unwrap();
         assert!(failure.is_none(), "{}", failure.unwrap_or_default());
     }

@@ -31,7 +31,7 @@ fn stable_inversion_tracks_the_industrial_robot_where_causal_feedforward_fails()
         .args(["demo-industrial", "--experiment"])
         .arg(dir.join("short.yaml"))
         .arg("--out")
-        .arg(&dir)
+        .arg(dir)
         .output()
         .unwrap();
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));

@@ -62,9 +62,9 @@ fn the_causal_cli_is_the_library_bit_for_bit() {
     write_reference(&dir.join("z.csv"), h, &z);
     let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
     let library = solve_trajectory(robot, h, 4, x0, 0.0, &z, Options::default()).unwrap();
-    let (first, u) = cli("planar5dof.yaml", &dir, h, 2, &["--order", "4", "--initial-configuration", "0,0.3,0"]);
+    let (first, u) = cli("planar5dof.yaml", dir, h, 2, &["--order", "4", "--initial-configuration", "0,0.3,0"]);
     assert!(same_bits(&u, &library.u), "the CLI's torques differ from the library's");
-    let (second, _) = cli("planar5dof.yaml", &dir, h, 2, &["--order", "4", "--initial-configuration", "0,0.3,0"]);
+    let (second, _) = cli("planar5dof.yaml", dir, h, 2, &["--order", "4", "--initial-configuration", "0,0.3,0"]);
     assert_eq!(first, second, "two runs differ");
 }
 
@@ -87,8 +87,8 @@ fn the_noncausal_cli_is_the_library_bit_for_bit() {
     let options = NoncausalOptions { post_actuation: Some(0.05), ..NoncausalOptions::default() };
     let library = solve_noncausal(&robot, h, 4, &z, &x0.q_a, &options).unwrap();
     let extra = ["--noncausal", "--post-actuation", "0.05", "--initial-configuration", "0.3,0,0,0.3,0,0,0.3,0"];
-    let (first, u) = cli("spatial3r.yaml", &dir, h, 3, &extra);
+    let (first, u) = cli("spatial3r.yaml", dir, h, 3, &extra);
     assert!(same_bits(&u, &library.u), "the CLI's torques differ from the library's");
-    let (second, _) = cli("spatial3r.yaml", &dir, h, 3, &extra);
+    let (second, _) = cli("spatial3r.yaml", dir, h, 3, &extra);
     assert_eq!(first, second, "two runs differ");
 }

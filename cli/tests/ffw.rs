@@ -53,7 +53,7 @@ fn ffw(dir: &Path, reference: &str, h: &str, extra: &[&str]) -> (Output, PathBuf
 fn writes_one_row_per_sample_with_the_documented_header() {
     let scratch_dir = scratch("ok");
     let dir = scratch_dir.path();
-    let (output, out) = ffw(&dir, &reference(0.001, 300, false), "0.001", &["--order", "3"]);
+    let (output, out) = ffw(dir, &reference(0.001, 300, false), "0.001", &["--order", "3"]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let text = std::fs::read_to_string(out).unwrap();
     let mut lines = text.lines();
@@ -75,7 +75,7 @@ fn a_failing_sample_is_named_and_the_samples_before_it_kept() {
     let scratch_dir = scratch("far");
     let dir = scratch_dir.path();
     // the jump out of reach would be refused as rough before any solving
-    let (output, out) = ffw(&dir, &reference(0.001, 50, true), "0.001", &["--allow-rough"]);
+    let (output, out) = ffw(dir, &reference(0.001, 50, true), "0.001", &["--allow-rough"]);
     assert_eq!(output.status.code(), Some(2));
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(err.contains("t = 0.050000 s"), "{err}");
@@ -101,13 +101,13 @@ fn a_glitch_in_the_reference_is_refused() {
             format!("{},{},{}\n", v[0], v[1] + 1e-3, v[2])
         })
         .collect();
-    let (output, _) = ffw(&dir, &glitched, "0.001", &[]);
+    let (output, _) = ffw(dir, &glitched, "0.001", &[]);
     assert_eq!(output.status.code(), Some(2));
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(err.contains("line 102 (t = 0.100000 s): z1 has a fourth difference") && err.contains("--allow-rough"), "{err}");
-    let (clean_run, _) = ffw(&dir, &clean, "0.001", &[]);
+    let (clean_run, _) = ffw(dir, &clean, "0.001", &[]);
     assert!(clean_run.status.success(), "{}", String::from_utf8_lossy(&clean_run.stderr));
-    let (forced, out) = ffw(&dir, &glitched, "0.001", &["--allow-rough"]);
+    let (forced, out) = ffw(dir, &glitched, "0.001", &["--allow-rough"]);
     assert!(forced.status.success(), "{}", String::from_utf8_lossy(&forced.stderr));
     let peak = std::fs::read_to_string(out).unwrap().lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap().abs()).fold(0.0, f64::max);
     assert!(peak > 1e6, "the glitch's torque: {peak:.3e} N m");
@@ -117,13 +117,13 @@ fn a_glitch_in_the_reference_is_refused() {
 fn a_reference_off_the_sample_grid_is_refused() {
     let scratch_dir = scratch("grid");
     let dir = scratch_dir.path();
-    let (output, _) = ffw(&dir, &reference(0.001, 10, false), "0.0005", &[]);
+    let (output, _) = ffw(dir, &reference(0.001, 10, false), "0.0005", &[]);
     assert_eq!(output.status.code(), Some(2));
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(err.contains("line 3: t = 0.001 but sample 1 of h = 0.0005 is at 0.0005"), "{err}");
-    let (bad_header, _) = ffw(&dir, "t,x,z\n0,1,2\n", "0.001", &[]);
+    let (bad_header, _) = ffw(dir, "t,x,z\n0,1,2\n", "0.001", &[]);
     assert!(String::from_utf8_lossy(&bad_header.stderr).contains("header must be 't,z1,z2'"));
-    let (bad_order, _) = ffw(&dir, &reference(0.001, 10, false), "0.001", &["--order", "9"]);
+    let (bad_order, _) = ffw(dir, &reference(0.001, 10, false), "0.001", &["--order", "9"]);
     assert!(String::from_utf8_lossy(&bad_order.stderr).contains("--order must be 1 to 6"));
 }
 
@@ -149,7 +149,7 @@ fn spatial3r_circle(dir: &Path, steps: usize) -> Vec<Vec<f64>> {
 fn a_non_minimum_phase_robot_is_pointed_to_stable_inversion() {
     let scratch_dir = scratch("nmp");
     let dir = scratch_dir.path();
-    let rows = spatial3r_circle(&dir, 20);
+    let rows = spatial3r_circle(dir, 20);
     let (last, before) = (&rows[rows.len() - 1], &rows[rows.len() - 2]);
     let mut reference = String::from("t,z1,z2,z3\n");
     for k in 0..rows.len() + 100 {
@@ -163,7 +163,7 @@ fn a_non_minimum_phase_robot_is_pointed_to_stable_inversion() {
         reference += &(row.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(",") + "\n");
     }
     std::fs::write(dir.join("z.csv"), reference).unwrap();
-    let (output, _) = ffw_of("spatial3r.yaml", &dir, "0.0005", &[]);
+    let (output, _) = ffw_of("spatial3r.yaml", dir, "0.0005", &[]);
     assert_eq!(output.status.code(), Some(2));
     let message = String::from_utf8_lossy(&output.stderr);
     assert!(message.contains("not minimum phase at the start (zero-dynamics pole at +") && message.contains("--noncausal"), "{message}");
@@ -188,8 +188,8 @@ fn spatial3r_move(dir: &Path, h: f64) {
 fn noncausal_inverts_a_non_minimum_phase_move() {
     let scratch_dir = scratch("noncausal");
     let dir = scratch_dir.path();
-    spatial3r_move(&dir, 0.0005);
-    let run = |extra: &[&str]| ffw_of("spatial3r.yaml", &dir, "0.0005", extra).0;
+    spatial3r_move(dir, 0.0005);
+    let run = |extra: &[&str]| ffw_of("spatial3r.yaml", dir, "0.0005", extra).0;
     assert_eq!(run(&[]).status.code(), Some(2), "the causal feedforward should fail on this move");
     // the controller's preview solver on the same move: 20 ms ahead, rows from -20 ms
     let preview = run(&["--preview", "--preview-time", "0.02"]);
@@ -223,8 +223,8 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
 fn an_order_that_makes_internal_modes_grow_is_passed_over() {
     let scratch_dir = scratch("unresolved");
     let dir = scratch_dir.path();
-    spatial3r_move(&dir, 0.002);
-    let run = |extra: &[&str]| ffw_of("spatial3r.yaml", &dir, "0.002", extra).0;
+    spatial3r_move(dir, 0.002);
+    let run = |extra: &[&str]| ffw_of("spatial3r.yaml", dir, "0.002", extra).0;
     let refused = run(&["--noncausal", "--order", "4", "--post-actuation", "0.05"]);
     assert_eq!(refused.status.code(), Some(2));
     let message = String::from_utf8_lossy(&refused.stderr);
@@ -245,12 +245,12 @@ fn the_rest_state_branch_taken_is_named() {
     let scratch_dir = scratch("branch");
     let dir = scratch_dir.path();
     std::fs::write(dir.join("z.csv"), reference(0.001, 50, false)).unwrap();
-    let (output, _) = ffw_of("planar5dof.yaml", &dir, "0.001", &[]);
+    let (output, _) = ffw_of("planar5dof.yaml", dir, "0.001", &[]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let message = String::from_utf8_lossy(&output.stdout);
     assert!(message.starts_with("rest state at the start (no --initial-configuration): q_a = ["), "{message}");
     assert!(message.contains("branches found (the others: [") && message.contains("give --initial-configuration to choose"), "{message}");
-    let (output, _) = ffw(&dir, &reference(0.001, 50, false), "0.001", &[]);
+    let (output, _) = ffw(dir, &reference(0.001, 50, false), "0.001", &[]);
     let message = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success() && !message.contains("rest state"), "{message}");
 }
