@@ -157,47 +157,52 @@ pub fn predicted_torques<R: Model<N, M>, const N: usize, const M: usize>(
     // positions and velocities of the samples before, newest last (at rest before t = 0)
     let mut q = vec![rest; order + 1];
     let mut v = vec![SVector::<f64, N>::zeros(); order + 1];
-    let (c_v, c_a) = (alpha[0] / h, alpha[0] * alpha[0] / (h * h));
     let mut torques = Vec::with_capacity(data.q_m.len().saturating_sub(2));
     for n in 1..data.q_m.len() - 1 {
-        let q_m = data.q_m[n];
         let v_m = data.v_m.as_ref().map_or_else(|| (data.q_m[n + 1] - data.q_m[n - 1]) / (2.0 * h), |v| v[n]);
         let a_m = (data.q_m[n + 1] - data.q_m[n] * 2.0 + data.q_m[n - 1]) / (h * h);
         let len = q.len();
-        let hist_q = (1..=order).fold(SVector::<f64, N>::zeros(), |s, i| s + q[len - i] * alpha[i]);
-        let hist_v = (1..=order).fold(SVector::<f64, N>::zeros(), |s, i| s + v[len - i] * alpha[i]);
-        let mut q_a = q[len - 1] * 2.0 - q[len - 2];
-        let mut converged = false;
-        let mut x = State { q_a, q_m, v_a: SVector::zeros(), v_m };
-        for _ in 0..SAMPLE_ITERATIONS {
-            x.v_a = (q_a * alpha[0] + hist_q) / h;
-            let a_a = (x.v_a * alpha[0] + hist_v) / h;
-            x.q_a = q_a;
-            let r = robot.arm_residual(&x, &a_a);
-            let j = robot.arm_residual_jacobians(&x, &a_a);
-            let matrix: SMatrix<f64, N, N> = j.dq_a + j.dv_a * c_v + robot.mass_matrix(&q_a) * c_a;
-            let step = Lu::new(matrix).ok_or_else(|| IdentifyError::Simulation(format!("singular arm Jacobian at t = {:.4} s", n as f64 * h)))?.solve(&r);
-            q_a -= step;
-            if !flexdae_model::all_finite(&q_a) {
-                return Err(IdentifyError::Simulation(format!("not finite at t = {:.4} s", n as f64 * h)));
-            }
-            if step.amax() <= 64.0 * f64::EPSILON * q_a.amax().max(1.0) {
-                converged = true;
-                break;
-            }
-        }
-        if !converged {
-            return Err(IdentifyError::Simulation(format!("Newton did not converge at t = {:.4} s", n as f64 * h)));
-        }
-        x.q_a = q_a;
-        x.v_a = (q_a * alpha[0] + hist_q) / h;
+        let history =
+            ((1..=order).fold(SVector::zeros(), |s, i| s + q[len - i] * alpha[i]), (1..=order).fold(SVector::zeros(), |s, i| s + v[len - i] * alpha[i]));
+        let motors = State { q_a: q[len - 1] * 2.0 - q[len - 2], q_m: data.q_m[n], v_a: SVector::zeros(), v_m };
+        let x = arm_step(robot, motors, history, alpha[0], h)
+            .ok_or_else(|| IdentifyError::Simulation(format!("Newton did not converge at t = {:.4} s", n as f64 * h)))?;
         q.rotate_left(1);
         v.rotate_left(1);
-        q[len - 1] = q_a;
-        v[len - 1] = x.v_a;
+        (q[len - 1], v[len - 1]) = (x.q_a, x.v_a);
         torques.push(robot.motor_torque(&x, &a_m));
     }
     Ok(torques)
+}
+
+/// One BDF step of the arm driven by the motors: from `x.q_a`, the arm
+/// positions whose residual vanishes with the motors at `x.q_m`, `x.v_m`,
+/// velocities `(alpha0 q + history.0) / h` and accelerations `(alpha0 v +
+/// history.1) / h`. `None` if Newton does not converge or leaves the finite.
+fn arm_step<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    mut x: State<N, M>,
+    (hist_q, hist_v): (SVector<f64, N>, SVector<f64, N>),
+    alpha0: f64,
+    h: f64,
+) -> Option<State<N, M>> {
+    let (c_v, c_a) = (alpha0 / h, alpha0 * alpha0 / (h * h));
+    for _ in 0..SAMPLE_ITERATIONS {
+        x.v_a = (x.q_a * alpha0 + hist_q) / h;
+        let a_a = (x.v_a * alpha0 + hist_v) / h;
+        let j = robot.arm_residual_jacobians(&x, &a_a);
+        let matrix: SMatrix<f64, N, N> = j.dq_a + j.dv_a * c_v + robot.mass_matrix(&x.q_a) * c_a;
+        let step = Lu::new(matrix)?.solve(&robot.arm_residual(&x, &a_a));
+        x.q_a -= step;
+        if !flexdae_model::all_finite(&x.q_a) {
+            return None;
+        }
+        if step.amax() <= 64.0 * f64::EPSILON * x.q_a.amax().max(1.0) {
+            x.v_a = (x.q_a * alpha0 + hist_q) / h;
+            return Some(x);
+        }
+    }
+    None
 }
 
 /// The torques the model's are compared with: at `t_n`, the mean of the
@@ -420,13 +425,7 @@ pub fn read_motor_data<const M: usize>(path: &Path) -> Result<MotorData<M>, Stri
     }
     let (mut t, mut u, mut q_m, mut v_m) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (k, record) in reader.records().enumerate() {
-        let line = k + 2;
-        let record = record.map_err(|e| format!("{source}: line {line}: {e}"))?;
-        let values: Vec<f64> = record
-            .iter()
-            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
-            .collect::<Option<_>>()
-            .ok_or_else(|| format!("{source}: line {line}: every value must be a finite number"))?;
+        let values = crate::reference::finite_row(record, &source, k + 2)?;
         t.push(values[0]);
         u.push(SVector::from_column_slice(&values[1..=M]));
         q_m.push(SVector::from_column_slice(&values[M + 1..=2 * M]));

@@ -13,6 +13,17 @@ pub struct Reference {
     pub z: Vec<Vec<f64>>,
 }
 
+/// The numbers of CSV row `record` (line `line` of the file `source`), all
+/// finite, or the error that names the file and the line.
+pub fn finite_row(record: Result<csv::StringRecord, csv::Error>, source: &str, line: usize) -> Result<Vec<f64>, String> {
+    let record = record.map_err(|e| format!("{source}: line {line}: {e}"))?;
+    record
+        .iter()
+        .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
+        .collect::<Option<_>>()
+        .ok_or_else(|| format!("{source}: line {line}: every value must be a finite number"))
+}
+
 /// Read `path` for the robot `info` (its outputs are what the header's
 /// `z1..zM` stand for), sampled at `h`.
 pub fn read_reference(path: &Path, info: &RobotInfo, h: f64) -> Result<Reference, String> {
@@ -32,13 +43,7 @@ pub fn read_reference(path: &Path, info: &RobotInfo, h: f64) -> Result<Reference
     }
     let (mut t, mut z) = (Vec::new(), Vec::new());
     for (k, record) in reader.records().enumerate() {
-        let line = k + 2;
-        let record = record.map_err(|e| format!("{source}: line {line}: {e}"))?;
-        let values: Vec<f64> = record
-            .iter()
-            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
-            .collect::<Option<_>>()
-            .ok_or_else(|| format!("{source}: line {line}: every value must be a finite number"))?;
+        let (line, values) = (k + 2, finite_row(record, &source, k + 2)?);
         let expected_t = k as f64 * h;
         if (values[0] - expected_t).abs() > 1e-9 * h.max(expected_t) {
             return Err(format!("{source}: line {line}: t = {} but sample {k} of h = {h} is at {expected_t}", values[0]));
