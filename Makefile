@@ -4,12 +4,14 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all check-generated test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
+.PHONY: help venv generate generate-all check-generated c-lib check-c-header test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
 	@echo "make generate-all                              regenerate every robot in robot-specs/"
 	@echo "make check-generated                           regenerate into a scratch folder and diff with generated/"
+	@echo "make c-lib ROBOT=<name>                        a generated robot's C library and header (target/c/<name>/)"
+	@echo "make check-c-header                            rewrite the paper robot's C header and diff with capi/include/"
 	@echo "make demo                                      the paper's simulation example (out/paper/)"
 	@echo "make demo-industrial                           a non-minimum-phase 6-axis robot under stable inversion (out/industrial/)"
 	@echo "make test                                      the whole test suite (what CI runs)"
@@ -42,16 +44,35 @@ check-generated: venv
 	else echo "generated/ is stale: run 'make generate-all' and commit the result" >&2; exit 1; fi
 
 # Hand-written crates only: the generated ones are formatted by the emitter (prettyplease).
-FORMATTED := -p flexdae-model -p flexdae-spec -p flexdae-solver -p flexdae-inversion -p flexdae-sim -p flexdae -p flexdae-emit -p flexdae-tests -p flexdae-benches
+FORMATTED := -p flexdae-model -p flexdae-spec -p flexdae-solver -p flexdae-inversion -p flexdae-capi -p flexdae-sim -p flexdae -p flexdae-emit -p flexdae-tests -p flexdae-benches
 
 lint: venv
 	cargo fmt --check $(FORMATTED)
 	$(VENV)/bin/ruff check codegen benches/peer
 	cargo clippy --workspace --all-targets --quiet -- -D warnings
 
+# The C library of one generated robot (capi/, codegen/emit/src/c_api.rs):
+# target/c/<name>/include/flexdae_<name>.h (cbindgen) and lib/ (static and shared).
+c-lib:
+	@if [ -z "$(ROBOT)" ] || [ ! -f "generated/$(ROBOT)/robot.json" ]; then echo "usage: make c-lib ROBOT=<name>, a robot of generated/" >&2; exit 2; fi
+	cargo run --quiet --release -p flexdae-emit -- --c-api generated/$(ROBOT) --out target/c/$(ROBOT)
+	cp Cargo.lock target/c/$(ROBOT)/crate/Cargo.lock
+	cargo build --release --manifest-path target/c/$(ROBOT)/crate/Cargo.toml --target-dir target
+	mkdir -p target/c/$(ROBOT)/lib
+	cp target/release/libflexdae_$(ROBOT).a target/release/libflexdae_$(ROBOT).so target/c/$(ROBOT)/lib/
+	@echo "target/c/$(ROBOT)/include/flexdae_$(ROBOT).h, lib/libflexdae_$(ROBOT).a, lib/libflexdae_$(ROBOT).so"
+
+# The checked-in header of the paper robot's C library is what cbindgen writes now.
+check-c-header:
+	@scratch=$$(mktemp -d); trap 'rm -rf "$$scratch"' EXIT; \
+	cargo run --quiet -p flexdae-emit -- --c-api generated/planar5dof --out "$$scratch" > /dev/null || exit 1; \
+	if diff -u capi/include/flexdae_planar5dof.h "$$scratch/include/flexdae_planar5dof.h"; then echo "capi/include/flexdae_planar5dof.h is up to date"; \
+	else echo "capi/include/flexdae_planar5dof.h is stale: make c-lib ROBOT=planar5dof and copy its header there" >&2; exit 1; fi
+
 test: venv
 	$(VENV)/bin/python -m pytest -q codegen/tests
 	$(MAKE) --no-print-directory check-generated
+	$(MAKE) --no-print-directory check-c-header
 	$(MAKE) --no-print-directory lint
 	cargo test --quiet --doc -p flexdae-tests
 	cargo nextest run --workspace --no-fail-fast

@@ -2,7 +2,11 @@
 //! model IR, then rewrite the registry crate `DIR/all-robots/` from every
 //! `DIR/*/robot.json`. Files are written to a temporary folder and moved into
 //! place, so a failure leaves the previous crate as it was.
+//!
+//! `flexdae-emit --c-api generated/<name> --out DIR`: the robot's C library
+//! crate and header ([`c_api`]).
 
+mod c_api;
 mod ir;
 mod robot_crate;
 mod straight_line;
@@ -13,15 +17,39 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 fn usage() -> String {
-    "usage: flexdae-emit IR.json --out DIR".to_owned()
+    "usage: flexdae-emit IR.json --out DIR, or flexdae-emit --c-api generated/<name> --out DIR".to_owned()
 }
 
-fn parse_args() -> Result<(PathBuf, PathBuf), String> {
+/// What to write.
+enum Job {
+    /// A robot crate from its IR.
+    Robot { ir: PathBuf, out: PathBuf },
+    /// The C library of a generated robot crate.
+    CLibrary { robot: PathBuf, out: PathBuf },
+}
+
+fn parse_args() -> Result<Job, String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.as_slice() {
-        [ir, flag, out] if flag == "--out" => Ok((ir.into(), out.into())),
+        [c, robot, flag, out] if c == "--c-api" && flag == "--out" => Ok(Job::CLibrary { robot: robot.into(), out: out.into() }),
+        [ir, flag, out] if flag == "--out" => Ok(Job::Robot { ir: ir.into(), out: out.into() }),
         _ => Err(usage()),
     }
+}
+
+/// Write the C library crate and header of the robot crate `robot` into `out`.
+fn c_library(robot: &Path, out: &Path) -> Result<(), String> {
+    let entry_path = robot.join("robot.json");
+    let text = fs::read_to_string(&entry_path).map_err(|e| format!("{}: {e} (a folder of generated/ has it)", entry_path.display()))?;
+    let entry: Entry = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", entry_path.display()))?;
+    let robot = fs::canonicalize(robot).map_err(|e| format!("{}: {e}", robot.display()))?;
+    let repo = robot.parent().and_then(Path::parent).ok_or("the robot folder must be generated/<name> of the repository")?;
+    fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    write_crate(&out.join("crate"), &c_api::crate_files(&entry, repo)?)?;
+    let header = c_api::header(&entry, &out.join("crate/src/lib.rs"), repo)?;
+    write_crate(&out.join("include"), &[(&format!("flexdae_{}.h", entry.name), header)])?;
+    println!("{}: wrote the C library crate {}/crate and include/flexdae_{}.h", entry.name, out.display(), entry.name);
+    Ok(())
 }
 
 /// Replace folder `target` by the files `files` (relative path, contents).
@@ -68,7 +96,10 @@ fn registry_entries(out: &Path) -> Result<Vec<Entry>, String> {
 }
 
 fn run() -> Result<(), String> {
-    let (ir_path, out) = parse_args()?;
+    let (ir_path, out) = match parse_args()? {
+        Job::Robot { ir, out } => (ir, out),
+        Job::CLibrary { robot, out } => return c_library(&robot, &out),
+    };
     let text = fs::read_to_string(&ir_path).map_err(|e| format!("{}: {e}", ir_path.display()))?;
     let doc: ir::Document = serde_json::from_str(&text).map_err(|e| format!("{}: not a model IR: {e}", ir_path.display()))?;
     if doc.format != ir::FORMAT {

@@ -87,6 +87,9 @@ pub fn registry_entry(robot: &Robot) -> String {
         "name": robot.name,
         "package": package_name(&robot.name),
         "type": type_name(&robot.name),
+        "dofs": robot.dofs.len(),
+        "motors": robot.motors.len(),
+        "parameters": robot.parameter_names.len(),
     });
     serde_json::to_string_pretty(&entry).expect("a JSON value serialises") + "\n"
 }
@@ -420,6 +423,10 @@ pub struct Entry {
     pub package: String,
     #[serde(rename = "type")]
     pub type_name: String,
+    /// `N`, `M` and the number of parameters.
+    pub dofs: usize,
+    pub motors: usize,
+    pub parameters: usize,
 }
 
 /// The registry crate's `Cargo.toml`.

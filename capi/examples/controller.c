@@ -1,0 +1,89 @@
+/* A controller loop in C on the flexdae C library of the paper's robot
+ * (make c-lib ROBOT=planar5dof): read the reference Z.csv (header t,z1,z2,
+ * one row per sample), create the feedforward at rest at its first row, step
+ * once per sample, and print each sample's time and torques (17 digits: they
+ * read back exactly).
+ *
+ *   controller Z.csv H ORDER > u.csv
+ *
+ * With the allocation counter of count_allocations.c linked in, it also says
+ * on stderr how many allocations the steps made.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include "flexdae_planar5dof.h"
+
+enum { N = FLEXDAE_PLANAR5DOF_N, M = FLEXDAE_PLANAR5DOF_M, MAX_SAMPLES = 100000 };
+
+/* From count_allocations.c, if linked: allocations since the counter started. */
+long flexdae_example_allocations(void) __attribute__((weak));
+void flexdae_example_count_allocations(int on) __attribute__((weak));
+
+static double reference[MAX_SAMPLES][M];
+
+static int read_reference(const char *path) {
+    FILE *file = fopen(path, "r");
+    if (!file) {
+        perror(path);
+        return -1;
+    }
+    char header[256];
+    if (!fgets(header, sizeof header, file)) {
+        fclose(file);
+        return -1;
+    }
+    int samples = 0;
+    double t;
+    while (samples < MAX_SAMPLES && fscanf(file, "%lf,%lf,%lf", &t, &reference[samples][0], &reference[samples][1]) == 1 + M) {
+        samples++;
+    }
+    fclose(file);
+    return samples;
+}
+
+int main(int argc, char **argv) {
+    if (argc != 4) {
+        fprintf(stderr, "usage: %s Z.csv H ORDER\n", argv[0]);
+        return 2;
+    }
+    int samples = read_reference(argv[1]);
+    if (samples < 2) {
+        fprintf(stderr, "%s: needs two samples or more\n", argv[1]);
+        return 2;
+    }
+    double h = atof(argv[2]);
+    size_t order = (size_t)atoi(argv[3]);
+    /* the actuated axes near 0 and 0.3 rad, the elastic one at 0: the rest state's branch */
+    double guess[N] = {0.0, 0.3, 0.0};
+    FlexdaePlanar5dof *feedforward = NULL;
+    if (flexdae_example_count_allocations) {
+        flexdae_example_count_allocations(1);
+    }
+    FlexdaeStatus status = flexdae_planar5dof_create(NULL, h, order, guess, reference[0], &feedforward);
+    if (status != FLEXDAE_OK) {
+        fprintf(stderr, "create: status %d\n", (int)status);
+        return 1;
+    }
+    if (flexdae_example_count_allocations) {
+        fprintf(stderr, "allocations during create: %ld\n", flexdae_example_allocations());
+        flexdae_example_count_allocations(1);
+    }
+    double u[M], q_m[M], v_m[M];
+    for (int k = 1; k < samples; k++) {
+        status = flexdae_planar5dof_step(feedforward, reference[k], u, q_m, v_m);
+        if (status != FLEXDAE_OK) {
+            char why[256];
+            flexdae_planar5dof_last_error(feedforward, why, sizeof why);
+            fprintf(stderr, "step %d: status %d: %s\n", k, (int)status, why);
+            flexdae_planar5dof_destroy(feedforward);
+            return 1;
+        }
+        printf("%.17g,%.17g,%.17g\n", k * h, u[0], u[1]);
+    }
+    if (flexdae_example_count_allocations) {
+        flexdae_example_count_allocations(0);
+        fprintf(stderr, "allocations during %d steps: %ld\n", samples - 1, flexdae_example_allocations());
+    }
+    flexdae_planar5dof_destroy(feedforward);
+    return 0;
+}

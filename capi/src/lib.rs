@@ -1,0 +1,272 @@
+//! The C ABI of the feedforward, generic over the robot: each robot's
+//! library (`make c-lib ROBOT=<name>`, written by `flexdae-emit --c-api`)
+//! exports these functions under its own names, with its sizes as
+//! constants, and cbindgen writes its header.
+//!
+//! Every function returns a [`FlexdaeStatus`], writes its outputs through
+//! pointers (checked for NULL), and catches panics at the boundary. Only
+//! [`create`] allocates (the handle); stepping, querying and the error text
+//! do not.
+
+pub mod status;
+
+use flexdae_model::{Model, State};
+use flexdae_solver::{Feedforward, Options, initial_state_at_rest};
+use nalgebra::SVector;
+pub use status::FlexdaeStatus;
+use status::FlexdaeStatus::*;
+use std::ffi::c_char;
+use std::fmt::Write as _;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// Bytes kept of the last error's text.
+const MESSAGE_BYTES: usize = 256;
+
+/// A feedforward behind a C handle, with the text of its last error.
+pub struct Handle<R, const N: usize, const M: usize> {
+    feedforward: Feedforward<R, N, M>,
+    message: Message,
+}
+
+/// A fixed buffer of text that formatting fills without allocating
+/// (truncated at a character boundary).
+struct Message {
+    bytes: [u8; MESSAGE_BYTES],
+    len: usize,
+}
+
+impl std::fmt::Write for Message {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        let room = MESSAGE_BYTES - 1 - self.len;
+        let take = (0..=s.len().min(room)).rev().find(|&i| s.is_char_boundary(i)).unwrap_or(0);
+        self.bytes[self.len..self.len + take].copy_from_slice(&s.as_bytes()[..take]);
+        self.len += take;
+        Ok(())
+    }
+}
+
+impl Message {
+    fn set(&mut self, what: impl std::fmt::Display) {
+        self.len = 0;
+        let _ = write!(self, "{what}");
+    }
+}
+
+/// Run `body`, turning a panic into `FLEXDAE_PANIC`.
+fn guarded(body: impl FnOnce() -> FlexdaeStatus) -> FlexdaeStatus {
+    catch_unwind(AssertUnwindSafe(body)).unwrap_or(FLEXDAE_PANIC)
+}
+
+/// `count` values from `pointer`, all finite, or the status that says why not.
+///
+/// # Safety
+/// `pointer` is NULL or points to `count` readable values.
+unsafe fn read<const K: usize>(pointer: *const f64) -> Result<SVector<f64, K>, FlexdaeStatus> {
+    if pointer.is_null() {
+        return Err(FLEXDAE_NULL_ARGUMENT);
+    }
+    // SAFETY: the caller's contract
+    let values = SVector::<f64, K>::from_column_slice(unsafe { std::slice::from_raw_parts(pointer, K) });
+    if values.iter().all(|v| v.is_finite()) { Ok(values) } else { Err(FLEXDAE_INVALID_ARGUMENT) }
+}
+
+/// Write `values` to `pointer` unless it is NULL.
+///
+/// # Safety
+/// `pointer` is NULL or points to `K` writable values.
+unsafe fn write<const K: usize>(pointer: *mut f64, values: &SVector<f64, K>) {
+    if !pointer.is_null() {
+        // SAFETY: the caller's contract
+        unsafe { std::slice::from_raw_parts_mut(pointer, K) }.copy_from_slice(values.as_slice());
+    }
+}
+
+/// The spec's parameter values into `out` (`capacity` values of room).
+///
+/// # Safety
+/// `out` is NULL or points to `capacity` writable values.
+pub unsafe fn nominal_parameters<R: Model<N, M>, const N: usize, const M: usize>(out: *mut f64, capacity: usize) -> FlexdaeStatus {
+    guarded(|| {
+        let nominal = R::INFO.nominal_parameters;
+        if out.is_null() {
+            return FLEXDAE_NULL_ARGUMENT;
+        }
+        if capacity < nominal.len() {
+            return FLEXDAE_BUFFER_TOO_SMALL;
+        }
+        // SAFETY: the caller's contract
+        unsafe { std::slice::from_raw_parts_mut(out, nominal.len()) }.copy_from_slice(nominal);
+        FLEXDAE_OK
+    })
+}
+
+/// The name of parameter `index` (`rb3.mass`), NUL-terminated, into `buffer`
+/// (`capacity` bytes of room).
+///
+/// # Safety
+/// `buffer` is NULL or points to `capacity` writable bytes.
+pub unsafe fn parameter_name<R: Model<N, M>, const N: usize, const M: usize>(index: usize, buffer: *mut c_char, capacity: usize) -> FlexdaeStatus {
+    guarded(|| {
+        let Some(name) = R::INFO.parameter_names.get(index) else { return FLEXDAE_INVALID_ARGUMENT };
+        if buffer.is_null() {
+            return FLEXDAE_NULL_ARGUMENT;
+        }
+        if capacity <= name.len() {
+            return FLEXDAE_BUFFER_TOO_SMALL;
+        }
+        // SAFETY: the caller's contract
+        let out = unsafe { std::slice::from_raw_parts_mut(buffer.cast::<u8>(), name.len() + 1) };
+        out[..name.len()].copy_from_slice(name.as_bytes());
+        out[name.len()] = 0;
+        FLEXDAE_OK
+    })
+}
+
+/// A feedforward at rest at the reference `z0` (the rest state on the
+/// branch of `guess`), sample time `h`, BDF order `order`, with the model's
+/// `parameters` (or the spec's if NULL), into `*out`.
+///
+/// # Safety
+/// `parameters` is NULL or points to the model's number of parameters,
+/// `guess` to `N` values, `z0` to `M`; `out` is NULL or writable.
+pub unsafe fn create<R: Model<N, M>, const N: usize, const M: usize>(
+    parameters: *const f64,
+    h: f64,
+    order: usize,
+    guess: *const f64,
+    z0: *const f64,
+    out: *mut *mut Handle<R, N, M>,
+) -> FlexdaeStatus {
+    guarded(|| {
+        if out.is_null() {
+            return FLEXDAE_NULL_ARGUMENT;
+        }
+        let robot = if parameters.is_null() {
+            R::from_parameters(R::INFO.nominal_parameters)
+        } else {
+            // SAFETY: the caller's contract
+            R::from_parameters(unsafe { std::slice::from_raw_parts(parameters, R::INFO.nominal_parameters.len()) })
+        };
+        let Ok(robot) = robot else { return FLEXDAE_INVALID_PARAMETERS };
+        // SAFETY: the caller's contract
+        let (guess, z0) = match unsafe { (read::<N>(guess), read::<M>(z0)) } {
+            (Ok(g), Ok(z)) => (g, z),
+            (Err(e), _) | (_, Err(e)) => return e,
+        };
+        let Ok(x0) = initial_state_at_rest(&robot, &z0, &guess) else { return FLEXDAE_NO_REST_STATE };
+        let Ok(feedforward) = Feedforward::new(robot, h, order, x0, 0.0, Options::default()) else { return FLEXDAE_INVALID_ARGUMENT };
+        let handle = Box::new(Handle { feedforward, message: Message { bytes: [0; MESSAGE_BYTES], len: 0 } });
+        // SAFETY: checked non-NULL above
+        unsafe { *out = Box::into_raw(handle) };
+        FLEXDAE_OK
+    })
+}
+
+/// Solve the next sample for the reference `z_next` (`M` values): the
+/// feedforward torque into `u`, the motor position and speed references
+/// into `q_m` and `v_m` (each `M` values, NULL to skip). On failure the
+/// feedforward is unchanged and [`last_error`] says why.
+///
+/// # Safety
+/// `handle` is NULL or from [`create`]; the arrays as described.
+pub unsafe fn step<R: Model<N, M>, const N: usize, const M: usize>(
+    handle: *mut Handle<R, N, M>,
+    z_next: *const f64,
+    u: *mut f64,
+    q_m: *mut f64,
+    v_m: *mut f64,
+) -> FlexdaeStatus {
+    guarded(|| {
+        // SAFETY: the caller's contract
+        let Some(handle) = (unsafe { handle.as_mut() }) else { return FLEXDAE_NULL_ARGUMENT };
+        // SAFETY: the caller's contract
+        let z = match unsafe { read::<M>(z_next) } {
+            Ok(z) => z,
+            Err(e) => return e,
+        };
+        match handle.feedforward.step(&z) {
+            Ok(sample) => {
+                // SAFETY: the caller's contract
+                unsafe {
+                    write(u, &sample.u);
+                    write(q_m, &sample.state.q_m);
+                    write(v_m, &sample.state.v_m);
+                }
+                FLEXDAE_OK
+            }
+            Err(e) => {
+                handle.message.set(e);
+                FLEXDAE_STEP_FAILED
+            }
+        }
+    })
+}
+
+/// The last solved state: arm positions and speeds (`N` each), motor
+/// positions and speeds (`M` each), and its time; NULL outputs are skipped.
+///
+/// # Safety
+/// `handle` is NULL or from [`create`]; the arrays as described.
+pub unsafe fn state<R: Model<N, M>, const N: usize, const M: usize>(
+    handle: *const Handle<R, N, M>,
+    t: *mut f64,
+    q_a: *mut f64,
+    v_a: *mut f64,
+    q_m: *mut f64,
+    v_m: *mut f64,
+) -> FlexdaeStatus {
+    guarded(|| {
+        // SAFETY: the caller's contract
+        let Some(handle) = (unsafe { handle.as_ref() }) else { return FLEXDAE_NULL_ARGUMENT };
+        let x: &State<N, M> = handle.feedforward.state();
+        // SAFETY: the caller's contract
+        unsafe {
+            if !t.is_null() {
+                *t = handle.feedforward.time();
+            }
+            write(q_a, &x.q_a);
+            write(v_a, &x.v_a);
+            write(q_m, &x.q_m);
+            write(v_m, &x.v_m);
+        }
+        FLEXDAE_OK
+    })
+}
+
+/// The text of the last failed step, NUL-terminated, into `buffer`
+/// (`capacity` bytes; truncated to fit). Empty before any failure.
+///
+/// # Safety
+/// `handle` is NULL or from [`create`]; `buffer` is NULL or `capacity` writable bytes.
+pub unsafe fn last_error<R, const N: usize, const M: usize>(handle: *const Handle<R, N, M>, buffer: *mut c_char, capacity: usize) -> FlexdaeStatus {
+    guarded(|| {
+        // SAFETY: the caller's contract
+        let Some(handle) = (unsafe { handle.as_ref() }) else { return FLEXDAE_NULL_ARGUMENT };
+        if buffer.is_null() {
+            return FLEXDAE_NULL_ARGUMENT;
+        }
+        if capacity == 0 {
+            return FLEXDAE_BUFFER_TOO_SMALL;
+        }
+        let len = handle.message.len.min(capacity - 1);
+        // SAFETY: the caller's contract
+        let out = unsafe { std::slice::from_raw_parts_mut(buffer.cast::<u8>(), len + 1) };
+        out[..len].copy_from_slice(&handle.message.bytes[..len]);
+        out[len] = 0;
+        FLEXDAE_OK
+    })
+}
+
+/// Free a handle from [`create`] (NULL is allowed and does nothing).
+///
+/// # Safety
+/// `handle` is NULL or from [`create`], and not used after.
+pub unsafe fn destroy<R, const N: usize, const M: usize>(handle: *mut Handle<R, N, M>) -> FlexdaeStatus {
+    guarded(|| {
+        if !handle.is_null() {
+            // SAFETY: from Box::into_raw in create, freed once
+            drop(unsafe { Box::from_raw(handle) });
+        }
+        FLEXDAE_OK
+    })
+}

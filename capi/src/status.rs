@@ -1,0 +1,27 @@
+//! What every call of the C ABI returns.
+
+/// The result of a call. Outputs are written only on `FLEXDAE_OK`.
+// the variants are named as C code reads them in the header
+#[allow(non_camel_case_types)]
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FlexdaeStatus {
+    /// Done.
+    FLEXDAE_OK = 0,
+    /// A pointer that must not be NULL was NULL.
+    FLEXDAE_NULL_ARGUMENT = 1,
+    /// A number is out of range or not finite (the sample time, the order, a
+    /// reference, a guess).
+    FLEXDAE_INVALID_ARGUMENT = 2,
+    /// The model refused the parameter values.
+    FLEXDAE_INVALID_PARAMETERS = 3,
+    /// No rest state at the first reference near the guess.
+    FLEXDAE_NO_REST_STATE = 4,
+    /// The step failed; the feedforward is as it was before the call (its
+    /// last error says why).
+    FLEXDAE_STEP_FAILED = 5,
+    /// An output buffer is too small.
+    FLEXDAE_BUFFER_TOO_SMALL = 6,
+    /// A bug: the library panicked, and the call was stopped at the boundary.
+    FLEXDAE_PANIC = 7,
+}

@@ -1,0 +1,91 @@
+//! The C ABI's contract, called from Rust as C would: status codes for NULL
+//! pointers, bad numbers and small buffers, a failed step that changes
+//! nothing and says why, and the parameter names.
+
+use flexdae_capi::FlexdaeStatus::{self, *};
+use flexdae_capi::{Handle, create, destroy, last_error, nominal_parameters, parameter_name, state, step};
+use flexdae_model::Model;
+use flexdae_planar5dof::Planar5dof;
+use std::ptr::{null, null_mut};
+
+type Robot = Handle<Planar5dof, 3, 2>;
+
+fn rest_output() -> [f64; 2] {
+    let robot = Planar5dof::nominal();
+    let z = robot.output(&nalgebra::SVector::from([0.0, 0.3, 0.0]));
+    [z[0], z[1]]
+}
+
+fn created(h: f64, order: usize) -> (FlexdaeStatus, *mut Robot) {
+    let (guess, z0) = ([0.0, 0.3, 0.0], rest_output());
+    let mut handle: *mut Robot = null_mut();
+    // SAFETY: the arrays have N and M values
+    let status = unsafe { create::<Planar5dof, 3, 2>(null(), h, order, guess.as_ptr(), z0.as_ptr(), &mut handle) };
+    (status, handle)
+}
+
+#[test]
+fn bad_arguments_get_their_status_and_no_handle() {
+    assert_eq!(created(0.0, 4), (FLEXDAE_INVALID_ARGUMENT, null_mut()));
+    assert_eq!(created(f64::NAN, 4), (FLEXDAE_INVALID_ARGUMENT, null_mut()));
+    assert_eq!(created(0.0005, 7), (FLEXDAE_INVALID_ARGUMENT, null_mut()));
+    let z0 = rest_output();
+    let mut handle: *mut Robot = null_mut();
+    // SAFETY: NULL where the contract allows the check
+    unsafe {
+        assert_eq!(create::<Planar5dof, 3, 2>(null(), 0.0005, 4, null(), z0.as_ptr(), &mut handle), FLEXDAE_NULL_ARGUMENT);
+        assert_eq!(create::<Planar5dof, 3, 2>(null(), 0.0005, 4, [0.0, 0.3, 0.0].as_ptr(), z0.as_ptr(), null_mut()), FLEXDAE_NULL_ARGUMENT);
+        assert_eq!(step::<Planar5dof, 3, 2>(null_mut(), z0.as_ptr(), null_mut(), null_mut(), null_mut()), FLEXDAE_NULL_ARGUMENT);
+        assert_eq!(destroy::<Planar5dof, 3, 2>(null_mut()), FLEXDAE_OK);
+    }
+    let mut parameters = Planar5dof::INFO.nominal_parameters.to_vec();
+    parameters[Planar5dof::INFO.parameter_index("rb3.mass").unwrap()] = f64::NAN;
+    // SAFETY: the arrays have the model's lengths
+    let status = unsafe { create::<Planar5dof, 3, 2>(parameters.as_ptr(), 0.0005, 4, [0.0, 0.3, 0.0].as_ptr(), z0.as_ptr(), &mut handle) };
+    assert_eq!((status, handle), (FLEXDAE_INVALID_PARAMETERS, null_mut()));
+}
+
+#[test]
+fn a_failed_step_changes_nothing_and_says_why() {
+    let (status, handle) = created(0.0005, 4);
+    assert_eq!(status, FLEXDAE_OK);
+    let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
+    let (mut t0, mut t1) = (f64::NAN, f64::NAN);
+    let z = rest_output();
+    let mut u = [f64::NAN; 2];
+    let mut why = [0 as std::ffi::c_char; 64];
+    // SAFETY: the handle is live, the arrays have their lengths
+    unsafe {
+        assert_eq!(step::<Planar5dof, 3, 2>(handle, z.as_ptr(), u.as_mut_ptr(), null_mut(), null_mut()), FLEXDAE_OK);
+        assert!(u.iter().all(|v| v.is_finite()));
+        assert_eq!(state::<Planar5dof, 3, 2>(handle, &mut t0, before.as_mut_ptr(), null_mut(), null_mut(), null_mut()), FLEXDAE_OK);
+        // a reference out of reach: Newton fails
+        let far = [z[0] + 5.0, z[1]];
+        assert_eq!(step::<Planar5dof, 3, 2>(handle, far.as_ptr(), u.as_mut_ptr(), null_mut(), null_mut()), FLEXDAE_STEP_FAILED);
+        assert_eq!(step::<Planar5dof, 3, 2>(handle, [f64::NAN, 0.0].as_ptr(), u.as_mut_ptr(), null_mut(), null_mut()), FLEXDAE_INVALID_ARGUMENT);
+        assert_eq!(state::<Planar5dof, 3, 2>(handle, &mut t1, after.as_mut_ptr(), null_mut(), null_mut(), null_mut()), FLEXDAE_OK);
+        assert_eq!(last_error::<Planar5dof, 3, 2>(handle, why.as_mut_ptr(), why.len()), FLEXDAE_OK);
+        assert_eq!(destroy::<Planar5dof, 3, 2>(handle), FLEXDAE_OK);
+    }
+    assert_eq!((t0, before), (t1, after), "the failed step moved the feedforward");
+    let text = unsafe { std::ffi::CStr::from_ptr(why.as_ptr()) }.to_str().unwrap();
+    assert!(text.contains("t = 0.001"), "last error: {text:?}");
+}
+
+#[test]
+fn parameters_and_their_names_come_through_caller_buffers() {
+    let count = Planar5dof::INFO.nominal_parameters.len();
+    let mut values = vec![0.0; count];
+    let mut name = [0 as std::ffi::c_char; 32];
+    // SAFETY: the buffers have the lengths given
+    unsafe {
+        assert_eq!(nominal_parameters::<Planar5dof, 3, 2>(values.as_mut_ptr(), count - 1), FLEXDAE_BUFFER_TOO_SMALL);
+        assert_eq!(nominal_parameters::<Planar5dof, 3, 2>(values.as_mut_ptr(), count), FLEXDAE_OK);
+        let index = Planar5dof::INFO.parameter_index("rb3.mass").unwrap();
+        assert_eq!(parameter_name::<Planar5dof, 3, 2>(index, name.as_mut_ptr(), 8), FLEXDAE_BUFFER_TOO_SMALL);
+        assert_eq!(parameter_name::<Planar5dof, 3, 2>(index, name.as_mut_ptr(), name.len()), FLEXDAE_OK);
+        assert_eq!(parameter_name::<Planar5dof, 3, 2>(count, name.as_mut_ptr(), name.len()), FLEXDAE_INVALID_ARGUMENT);
+    }
+    assert_eq!(values, Planar5dof::INFO.nominal_parameters);
+    assert_eq!(unsafe { std::ffi::CStr::from_ptr(name.as_ptr()) }.to_str().unwrap(), "rb3.mass");
+}

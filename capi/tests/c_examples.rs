@@ -1,0 +1,99 @@
+//! The C and C++ examples, compiled with gcc and g++ against the paper
+//! robot's static C library (written and built as `make c-lib` does), drive
+//! the feedforward over the benchmark circle: their torques equal the Rust
+//! solver's bit for bit, and a malloc-counting shim sees no allocation while
+//! they step (and at least one when the feedforward is created).
+
+use flexdae_planar5dof::Planar5dof;
+use flexdae_sim::scenario::scenario;
+use flexdae_solver::{Feedforward, Options, initial_state_at_rest};
+use nalgebra::SVector;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const H: f64 = 0.0005;
+const ORDER: usize = 4;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn run(command: &mut Command) -> String {
+    let output = command.output().unwrap_or_else(|e| panic!("{command:?}: {e}"));
+    assert!(output.status.success(), "{command:?} failed:\n{}\n{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
+    String::from_utf8_lossy(&output.stdout).into_owned() + &String::from_utf8_lossy(&output.stderr)
+}
+
+/// The library crate and header in `dir`, the static library built; its path.
+fn static_library(dir: &Path) -> PathBuf {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let target = repo().join("target");
+    run(Command::new(&cargo).current_dir(repo()).args(["run", "--quiet", "-p", "flexdae-emit", "--", "--c-api", "generated/planar5dof", "--out"]).arg(dir));
+    std::fs::copy(repo().join("Cargo.lock"), dir.join("crate/Cargo.lock")).unwrap();
+    run(Command::new(&cargo).args(["build", "--quiet", "--manifest-path"]).arg(dir.join("crate/Cargo.toml")).arg("--target-dir").arg(&target));
+    target.join("debug/libflexdae_planar5dof.a")
+}
+
+/// The benchmark circle's reference as CSV (shortest round-trip digits), and the Rust solver's torques on it.
+fn reference_and_torques(dir: &Path) -> (PathBuf, Vec<SVector<f64, 2>>) {
+    let robot = Planar5dof::nominal();
+    let z = scenario(&robot, H, 600).unwrap().z;
+    let rows: String = z.iter().enumerate().map(|(k, zk)| format!("{},{},{}\n", k as f64 * H, zk[0], zk[1])).collect();
+    let path = dir.join("Z.csv");
+    std::fs::write(&path, format!("t,z1,z2\n{rows}")).unwrap();
+    let x0 = initial_state_at_rest(&robot, &z[0], &SVector::from([0.0, 0.3, 0.0])).unwrap();
+    let mut feedforward = Feedforward::new(robot, H, ORDER, x0, 0.0, Options::default()).unwrap();
+    (path, z[1..].iter().map(|zk| feedforward.step(zk).unwrap().u).collect())
+}
+
+/// The torques a program printed, one `t,u1,u2` row a sample.
+fn torques(printed: &str) -> Vec<[u64; 2]> {
+    printed
+        .lines()
+        .filter(|l| !l.starts_with("allocations"))
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[1].to_bits(), v[2].to_bits()]
+        })
+        .collect()
+}
+
+#[test]
+fn the_c_and_cpp_controllers_step_like_the_rust_solver_without_allocating() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    let library = static_library(dir);
+    let (reference, expected) = reference_and_torques(dir);
+    let expected: Vec<[u64; 2]> = expected.iter().map(|u| [u[0].to_bits(), u[1].to_bits()]).collect();
+    let examples = repo().join("capi/examples");
+    let include = dir.join("include");
+    let system = ["-lpthread", "-ldl", "-lm"];
+    let wrap = "-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=posix_memalign,--wrap=aligned_alloc";
+    let c_program = dir.join("controller");
+    run(Command::new("gcc")
+        .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(&include)
+        .arg(examples.join("controller.c"))
+        .arg(examples.join("count_allocations.c"))
+        .arg(&library)
+        .arg(wrap)
+        .args(system)
+        .arg("-o")
+        .arg(&c_program));
+    let cpp_program = dir.join("controller_cpp");
+    run(Command::new("g++")
+        .args(["-std=c++17", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(&include)
+        .arg(examples.join("controller.cpp"))
+        .arg(&library)
+        .args(system)
+        .arg("-o")
+        .arg(&cpp_program));
+    let args = [reference.to_str().unwrap(), &H.to_string(), &ORDER.to_string()];
+    let c_output = run(Command::new(&c_program).args(args));
+    assert_eq!(torques(&c_output), expected, "the C controller's torques differ from the Rust solver's");
+    assert_eq!(torques(&run(Command::new(&cpp_program).args(args))), expected, "the C++ controller's torques differ from the Rust solver's");
+    let count = |what: &str| -> i64 { c_output.lines().find_map(|l| l.strip_prefix(what)).and_then(|rest| rest.rsplit(' ').next()).unwrap().parse().unwrap() };
+    assert!(count("allocations during create") >= 1, "the shim counts nothing: {c_output}");
+    assert_eq!(count("allocations during 600 steps"), 0, "{c_output}");
+}
