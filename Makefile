@@ -4,12 +4,13 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all check-generated c-lib check-c-header test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
+.PHONY: help venv generate generate-all check-generated python c-lib check-c-header test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
 	@echo "make generate-all                              regenerate every robot in robot-specs/"
 	@echo "make check-generated                           regenerate into a scratch folder and diff with generated/"
+	@echo "make python [PROFILE=debug]                    the Python package flexdae into .venv (then: .venv/bin/python -c 'import flexdae')"
 	@echo "make c-lib ROBOT=<name>                        a generated robot's C library and header (target/c/<name>/)"
 	@echo "make check-c-header                            rewrite the paper robot's C header and diff with capi/include/"
 	@echo "make demo                                      the paper's simulation example (out/paper/)"
@@ -44,12 +45,18 @@ check-generated: venv
 	else echo "generated/ is stale: run 'make generate-all' and commit the result" >&2; exit 1; fi
 
 # Hand-written crates only: the generated ones are formatted by the emitter (prettyplease).
-FORMATTED := -p flexdae-model -p flexdae-spec -p flexdae-solver -p flexdae-inversion -p flexdae-capi -p flexdae-sim -p flexdae -p flexdae-emit -p flexdae-tests -p flexdae-benches
+FORMATTED := -p flexdae-model -p flexdae-spec -p flexdae-solver -p flexdae-inversion -p flexdae-capi -p flexdae-python -p flexdae-sim -p flexdae -p flexdae-emit -p flexdae-tests -p flexdae-benches
 
 lint: venv
 	cargo fmt --check $(FORMATTED)
-	$(VENV)/bin/ruff check codegen benches/peer
+	$(VENV)/bin/ruff check codegen benches/peer python
 	cargo clippy --workspace --all-targets --quiet -- -D warnings
+
+# The Python package flexdae (python/: PyO3, built by maturin) into the
+# project's environment; PROFILE=debug builds faster and runs slower.
+python: venv
+	$(VENV)/bin/maturin build $(if $(filter debug,$(PROFILE)),,--release) --quiet -i $(VENV)/bin/python -m python/Cargo.toml -o target/wheels
+	$(VENV)/bin/pip install --quiet --force-reinstall --no-deps target/wheels/flexdae-0.1.0-*.whl
 
 # The C library of one generated robot (capi/, codegen/emit/src/c_api.rs):
 # target/c/<name>/include/flexdae_<name>.h (cbindgen) and lib/ (static and shared).
@@ -76,6 +83,8 @@ test: venv
 	$(MAKE) --no-print-directory lint
 	cargo test --quiet --doc -p flexdae-tests
 	cargo nextest run --workspace --no-fail-fast
+	$(MAKE) --no-print-directory python PROFILE=debug
+	$(VENV)/bin/python -m pytest -q python/tests
 
 # The main job: the paper's Section IX example (table, out/paper/results.json, CSV, SVG plots).
 demo:

@@ -3,7 +3,7 @@
 //! zeros of `u -> Z`, the minimum-phase verdict, the decoupling matrix, and
 //! Bode magnitude plots like the paper's Fig. 4.
 
-use crate::robot::resolve;
+use crate::robot::{Resolved, resolve};
 use flexdae_model::Model;
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::decoupling;
@@ -115,9 +115,13 @@ fn bode_plots<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, model: 
 
 /// Run `flexdae analyze`.
 pub fn run(request: &Request<'_>) -> Result<String, String> {
+    analyze(&resolve(request.spec)?, request)
+}
+
+/// `flexdae analyze` of a robot already found, with its parameters as they are.
+pub fn analyze(robot: &Resolved, request: &Request<'_>) -> Result<String, String> {
     if !request.configuration.iter().all(|v| v.is_finite()) {
         return Err("--configuration: every value must be a finite number".into());
     }
-    let robot = resolve(request.spec)?;
     robot.visit(Analyze { request })
 }

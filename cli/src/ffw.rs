@@ -99,7 +99,7 @@ struct Solve<'a> {
 /// The rest state at `z0`: from the given guess, or the first of a few fixed
 /// guesses that converges (the zero configuration is often singular), with a
 /// note naming the branch taken and any others those guesses reach.
-fn rest_state<const N: usize, const M: usize, R: Model<N, M>>(
+pub fn rest_state<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     z0: &SVector<f64, M>,
     guess: &Option<Vec<f64>>,

@@ -4,17 +4,8 @@
 //! model whose structure matches the spec, with the spec's parameter values, at
 //! the given states and prints the results as JSON.
 
-mod analyze;
-mod bench;
-mod demo;
-mod demo_industrial;
-mod eval;
-mod ffw;
-mod identify;
-mod robot;
-mod zeros;
-
 use clap::{Parser, Subcommand};
+use flexdae::{analyze, bench, demo, demo_industrial, eval, ffw, identify, zeros};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

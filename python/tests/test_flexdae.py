@@ -1,0 +1,94 @@
+"""The Python package end to end, the way a notebook uses it."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flexdae
+
+SPECS = Path(__file__).resolve().parents[2] / "robot-specs"
+H = 0.0005
+
+
+def circle(robot, guess, radius=0.01, seconds=0.3):
+    """A smooth quarter circle of the tool from its rest point, then rest: z of each sample."""
+    z0 = robot.eval(np.array(guess), np.zeros(len(robot.motors)), np.zeros(len(guess)), np.zeros(len(robot.motors)), np.zeros(len(guess)))["z"]
+    t = np.arange(0.0, seconds + 0.1, H)
+    s = np.clip(t / seconds, 0.0, 1.0)
+    angle = 0.5 * np.pi * s**5 * (126 - 420 * s + 540 * s**2 - 315 * s**3 + 70 * s**4)  # C4 smoothstep
+    z = np.tile(z0, (len(t), 1))
+    z[:, 0] += radius * (np.cos(angle) - 1.0)
+    z[:, 1] += radius * np.sin(angle)
+    return z
+
+
+def test_eval_is_consistent_with_its_own_terms_and_finite_differences():
+    robot = flexdae.Robot(str(SPECS / "planar5dof.yaml"))
+    q_a, q_m = np.array([0.1, 0.3, -0.2]), np.array([0.1, 0.3])
+    v_a, v_m, a_a = np.array([0.5, -0.2, 0.1]), np.array([0.4, 0.0]), np.array([1.0, 2.0, 3.0])
+    terms = robot.eval(q_a, q_m, v_a, v_m, a_a)
+    np.testing.assert_allclose(terms["arm_residual"], terms["mass_matrix"] @ a_a - terms["rhs_a"], rtol=1e-12, atol=1e-9)
+    step = 1e-6
+    for k in range(3):
+        dq = np.zeros(3)
+        dq[k] = step
+        ahead = robot.eval(q_a + dq, q_m, v_a, v_m, a_a)["z"]
+        behind = robot.eval(q_a - dq, q_m, v_a, v_m, a_a)["z"]
+        np.testing.assert_allclose((ahead - behind) / (2 * step), terms["dz_dq_a"][:, k], atol=1e-8)
+
+
+def test_the_feedforward_drives_the_simulated_robot_along_the_path():
+    robot = flexdae.Robot(str(SPECS / "planar5dof.yaml"))
+    z = circle(robot, [0.0, 0.3, 0.0])
+    solution = robot.ffw(z, H, order=1, guess=[0.0, 0.3, 0.0])
+    assert solution["u"].shape == (len(z), 2) and solution["q_a"].shape == (len(z), 3)
+    run = robot.simulate(solution["u"][:-1], H, z[0], guess=[0.0, 0.3, 0.0])
+    error = np.abs(run["z"] - z).max()
+    # BDF 1 with the sample hold, open loop: O(h) off the path (0.09 mm), far below the 10 mm radius
+    assert error < 2e-4, f"{error:.3e} m off the path"
+
+
+def test_a_non_minimum_phase_robot_needs_and_gets_the_noncausal_feedforward():
+    robot = flexdae.Robot(str(SPECS / "spatial3r.yaml"))
+    guess = [0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.0]
+    z = circle(robot, guess, radius=0.005, seconds=0.2)
+    with pytest.raises(flexdae.FlexdaeError, match="did not converge"):
+        robot.ffw(z, H, order=4, guess=guess)
+    solution = robot.ffw(z, H, guess=guess, noncausal=True)
+    pre = int(round(-solution["t"][0] / H))
+    assert pre > 0, "the torque starts before the path: pre-actuation"
+    # the simulated robot, driven open loop by that torque from rest, follows the path held before and after it
+    run = robot.simulate(solution["u"][:-1], H, z[0], guess=guess)
+    held = z[np.clip(np.arange(len(solution["t"])) - pre, 0, len(z) - 1)]
+    error = np.abs(run["z"] - held).max()
+    assert error < 1e-4, f"{error:.3e} m off the 5 mm path"
+
+
+def test_the_tool_mass_is_identified_from_motor_data():
+    nominal = flexdae.Robot(str(SPECS / "planar5dof.yaml"))
+    plant = flexdae.Robot(str(SPECS / "planar5dof.yaml"), parameters={"rb3.mass": nominal.parameters["rb3.mass"] + 10.0})
+    guess = [0.0, 0.3, 0.0]
+    z = circle(nominal, guess, radius=0.05, seconds=0.3)
+    u = nominal.ffw(z, H, order=1, guess=guess)["u"][:-1]
+    run = plant.simulate(u, H, z[0], guess=guess)
+    result = nominal.identify(u, run["q_m"][:-1], H, ["rb3.mass"])
+    assert abs(result["parameters"]["rb3.mass"] - plant.parameters["rb3.mass"]) < 0.01, result
+
+
+def test_analyze_gives_the_papers_modes_and_verdict():
+    report = flexdae.Robot(str(SPECS / "planar5dof.yaml")).analyze([0.0, 0.3])
+    first = next(m for m in report["modes_motors_free"] if m["damping"] is not None)
+    assert abs(first["frequency_hz"] - 5.17) < 0.01
+    assert report["minimum_phase"] is True and report["decoupling_rank"] == 2
+
+
+def test_bad_input_raises_with_the_command_lines_message():
+    with pytest.raises(flexdae.FlexdaeError, match="no-such.yaml"):
+        flexdae.Robot(str(SPECS / "no-such.yaml"))
+    robot = flexdae.Robot(str(SPECS / "planar5dof.yaml"))
+    with pytest.raises(flexdae.FlexdaeError, match="z: 3 columns, the robot has 2"):
+        robot.ffw(np.zeros((10, 3)), H)
+    with pytest.raises(flexdae.FlexdaeError, match="do not excite rb3.inertia.xx"):
+        u, q_m = np.zeros((20, 2)), np.tile([0.0, 0.3], (20, 1))
+        robot.identify(u, q_m, H, ["rb3.inertia.xx"])
