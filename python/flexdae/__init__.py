@@ -8,15 +8,49 @@ the ``flexdae`` command line, take and return numpy arrays, and raise
 
 import json
 
+import numpy as np
+
 from ._native import FlexdaeError
 from ._native import Robot as _NativeRobot
 
 __all__ = ["FlexdaeError", "Robot"]
 
 
+def _array(values):
+    """``values`` as float64 in C order and aligned, what the extension reads
+    (lists too; arrays that pickling or slicing left strided or unaligned are copied)."""
+    return np.require(values, dtype=np.float64, requirements=["C", "A"])
+
+
 class Robot(_NativeRobot):
     """A robot spec and its generated model; ``parameters`` (a dict of
     name to value) replace the spec's values."""
+
+    def eval(self, q_a, q_m, v_a, v_m, a_a):
+        """The model's terms at one state: ``mass_matrix``, ``arm_residual``,
+        ``rhs_a``, ``tau_m``, ``motor_inertia``, ``tool_position``,
+        ``tool_rotation``, ``z``, ``dz_dq_a``."""
+        return super().eval(*(_array(v) for v in (q_a, q_m, v_a, v_m, a_a)))
+
+    def ffw(self, z, h, order=None, guess=None, noncausal=False, pre_actuation=None, post_actuation=None):
+        """The feedforward of the reference ``z`` (a row per sample ``t_k = k h``)
+        from rest at its first row: ``t``, ``u``, ``q_a``, ``q_m``, ``v_a``,
+        ``v_m``. Causal (BDF ``order``, default 1), or with ``noncausal`` the
+        stable inversion over the whole path (default order 4; rows from
+        ``-T_pre``)."""
+        return super().ffw(_array(z), h, order, guess, noncausal, pre_actuation, post_actuation)
+
+    def simulate(self, u, h, z0, guess=None):
+        """The robot from rest at the output ``z0``, each row of ``u`` held for
+        ``h``: ``t``, ``q_a``, ``q_m``, ``v_a``, ``v_m``, ``z`` at the samples."""
+        return super().simulate(_array(u), h, list(z0), guess)
+
+    def identify(self, u, q_m, h, names, order=4):
+        """Estimates (``parameters``) and standard deviations (``std``) of the
+        parameters ``names`` from motor torques ``u`` and positions ``q_m`` (a
+        row per sample, at rest at the first), with ``iterations`` and
+        ``condition``."""
+        return super().identify(_array(u), _array(q_m), h, list(names), order)
 
     def analyze(self, configuration):
         """The model linearised at rest with the actuated DOFs at
