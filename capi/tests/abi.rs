@@ -1,5 +1,5 @@
 //! The C ABI's contract, called from Rust as C would: status codes for NULL
-//! pointers, bad numbers and small buffers, a failed step that changes
+//! pointers, bad numbers (a NaN or negative mass among them) and small buffers, a failed step that changes
 //! nothing and says why, and the parameter names.
 
 use flexdae_capi::FlexdaeStatus::{self, *};
@@ -38,11 +38,13 @@ fn bad_arguments_get_their_status_and_no_handle() {
         assert_eq!(step::<Planar5dof, 3, 2>(null_mut(), z0.as_ptr(), null_mut(), null_mut(), null_mut()), FLEXDAE_NULL_ARGUMENT);
         assert_eq!(destroy::<Planar5dof, 3, 2>(null_mut()), FLEXDAE_OK);
     }
-    let mut parameters = Planar5dof::INFO.nominal_parameters.to_vec();
-    parameters[Planar5dof::INFO.parameter_index("rb3.mass").unwrap()] = f64::NAN;
-    // SAFETY: the arrays have the model's lengths
-    let status = unsafe { create::<Planar5dof, 3, 2>(parameters.as_ptr(), 0.0005, 4, [0.0, 0.3, 0.0].as_ptr(), z0.as_ptr(), &mut handle) };
-    assert_eq!((status, handle), (FLEXDAE_INVALID_PARAMETERS, null_mut()));
+    for mass in [f64::NAN, -1.0] {
+        let mut parameters = Planar5dof::INFO.nominal_parameters.to_vec();
+        parameters[Planar5dof::INFO.parameter_index("rb3.mass").unwrap()] = mass;
+        // SAFETY: the arrays have the model's lengths
+        let status = unsafe { create::<Planar5dof, 3, 2>(parameters.as_ptr(), 0.0005, 4, [0.0, 0.3, 0.0].as_ptr(), z0.as_ptr(), &mut handle) };
+        assert_eq!((status, handle), (FLEXDAE_INVALID_PARAMETERS, null_mut()), "tool mass {mass}");
+    }
 }
 
 #[test]

@@ -59,6 +59,7 @@ impl Resolved {
         if let Some((name, sigma)) = file.std.iter().find(|(name, sigma)| !(file.parameters.contains_key(*name) && sigma.is_finite() && **sigma >= 0.0)) {
             return Err(format!("{source}: std.{name}: must be a number >= 0 for a parameter of the file (got {sigma})"));
         }
+        flexdae_model::check_parameters(self.info, &self.parameters).map_err(|e| format!("{source}: {e}"))?;
         Ok(self)
     }
 

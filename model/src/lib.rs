@@ -68,6 +68,18 @@ pub enum ParameterError {
         /// The value given.
         value: f64,
     },
+    /// A value below what its kind allows (a negative mass or damper, a
+    /// spring or motor inertia not positive), as the spec's validation.
+    OutOfRange {
+        /// Name of the parameter.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The bound.
+        minimum: f64,
+        /// Whether the bound itself is excluded.
+        strict: bool,
+    },
 }
 
 impl fmt::Display for ParameterError {
@@ -75,6 +87,9 @@ impl fmt::Display for ParameterError {
         match self {
             Self::Count { expected, got } => {
                 write!(f, "expected {expected} parameter values, got {got}")
+            }
+            Self::OutOfRange { name, value, minimum, strict } => {
+                write!(f, "parameter {name} must be {} {minimum} (got {value})", if *strict { ">" } else { ">=" })
             }
             Self::NotFinite { name, value } => {
                 write!(f, "parameter {name} must be finite (got {value})")
@@ -90,9 +105,30 @@ pub fn check_parameters(info: &RobotInfo, values: &[f64]) -> Result<(), Paramete
     if values.len() != info.parameter_names.len() {
         return Err(ParameterError::Count { expected: info.parameter_names.len(), got: values.len() });
     }
-    match values.iter().zip(info.parameter_names).find(|(v, _)| !v.is_finite()) {
-        Some((value, name)) => Err(ParameterError::NotFinite { name, value: *value }),
-        None => Ok(()),
+    for (&value, &name) in values.iter().zip(info.parameter_names) {
+        if !value.is_finite() {
+            return Err(ParameterError::NotFinite { name, value });
+        }
+        if let Some((minimum, strict)) = minimum_of(name)
+            && (value < minimum || (strict && value == minimum))
+        {
+            return Err(ParameterError::OutOfRange { name, value, minimum, strict });
+        }
+    }
+    Ok(())
+}
+
+/// The bound of a parameter by its kind, the spec's rule: masses, dampers,
+/// cubic terms and principal inertias `>= 0`; springs and motor inertias `> 0`.
+fn minimum_of(name: &str) -> Option<(f64, bool)> {
+    const AT_LEAST_ZERO: [&str; 6] = [".mass", ".damping", ".stiffness.k3", ".inertia.xx", ".inertia.yy", ".inertia.zz"];
+    const ABOVE_ZERO: [&str; 6] = [".stiffness", ".stiffness.k1", ".stiffness.low", ".stiffness.high", ".stiffness.transition", ".motor.inertia"];
+    if AT_LEAST_ZERO.iter().any(|s| name.ends_with(s)) {
+        Some((0.0, false))
+    } else if ABOVE_ZERO.iter().any(|s| name.ends_with(s)) {
+        Some((0.0, true))
+    } else {
+        None
     }
 }
 

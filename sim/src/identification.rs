@@ -268,7 +268,7 @@ pub fn identify<R: Model<N, M>, const N: usize, const M: usize>(
     let mut values: Vec<f64> = indices.iter().map(|&i| base[i]).collect();
     for iteration in 1..=options.max_iterations {
         let e = residual(&values)?;
-        let (sensitivities, scales) = sensitivities(&values, &residual)?;
+        let (sensitivities, scales) = sensitivities(&values, &e, &residual)?;
         let svd = sensitivities.clone().svd(true, true);
         let (largest, smallest) = (svd.singular_values.max(), svd.singular_values.min());
         let condition = if smallest > 0.0 { largest / smallest } else { f64::INFINITY };
@@ -331,9 +331,15 @@ fn least_seen(svd: &nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>) -> usize {
     svd.v_t.as_ref().map_or(0, |v_t| (0..v_t.ncols()).max_by(|&a, &b| v_t[(weakest, a)].abs().total_cmp(&v_t[(weakest, b)].abs())).unwrap_or(0))
 }
 
-/// `d e / d values` by central differences, each column for the parameter
-/// scaled by its magnitude (returned with the scales).
-fn sensitivities(values: &[f64], residual: &impl Fn(&[f64]) -> Result<DVector<f64>, IdentifyError>) -> Result<(DMatrix<f64>, Vec<f64>), IdentifyError> {
+/// `d e / d values` by central differences (forward ones for a parameter at
+/// the bound of its kind, such as a damper of 0, which the model refuses to
+/// take below), each column for the parameter scaled by its magnitude
+/// (returned with the scales); `e` is the residual at `values`.
+fn sensitivities(
+    values: &[f64],
+    e: &DVector<f64>,
+    residual: &impl Fn(&[f64]) -> Result<DVector<f64>, IdentifyError>,
+) -> Result<(DMatrix<f64>, Vec<f64>), IdentifyError> {
     let scales: Vec<f64> = values.iter().map(|v| v.abs().max(1e-3)).collect();
     let mut columns = Vec::with_capacity(values.len());
     for k in 0..values.len() {
@@ -344,7 +350,11 @@ fn sensitivities(values: &[f64], residual: &impl Fn(&[f64]) -> Result<DVector<f6
             residual(&v)
         };
         // the residual falls as the parameter's share of the prediction grows: -de/dp
-        columns.push((shifted(-1.0)? - shifted(1.0)?) / (2.0 * DIFFERENCE_STEP));
+        let ahead = shifted(1.0)?;
+        columns.push(match shifted(-1.0) {
+            Ok(behind) => (behind - ahead) / (2.0 * DIFFERENCE_STEP),
+            Err(_) => (e - ahead) / DIFFERENCE_STEP,
+        });
     }
     Ok((DMatrix::from_columns(&columns), scales))
 }
