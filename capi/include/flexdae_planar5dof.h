@@ -62,6 +62,13 @@ typedef enum FlexdaeStatus {
    * A bug: the library panicked, and the call was stopped at the boundary.
    */
   FLEXDAE_PANIC = 7,
+  /**
+   * The robot is not minimum phase at the first reference (its zero
+   * dynamics have an unstable pole): no causal feedforward exists, and the
+   * steps would diverge. Its torques come from the stable inversion
+   * (`flexdae ffw --noncausal`) instead.
+   */
+  FLEXDAE_NOT_MINIMUM_PHASE = 8,
 } FlexdaeStatus;
 
 /**
@@ -87,6 +94,7 @@ enum FlexdaeStatus flexdae_planar5dof_parameter_name(size_t index, char *buffer,
  * A feedforward at rest at the first reference `z0` (M values; the rest
  * state on the branch of `guess`, N values), sample time `h`, BDF order
  * `order`, with `parameters` (or the spec's if NULL), into `*out`.
+ * FLEXDAE_NOT_MINIMUM_PHASE: no causal feedforward exists from there.
  */
 enum FlexdaeStatus flexdae_planar5dof_create(const double *parameters,
                                              double h,

@@ -11,6 +11,7 @@
 pub mod status;
 
 use flexdae_model::{Model, State};
+use flexdae_solver::zero_dynamics::zero_dynamics;
 use flexdae_solver::{Feedforward, Options, initial_state_at_rest};
 use nalgebra::SVector;
 pub use status::FlexdaeStatus;
@@ -124,7 +125,8 @@ pub unsafe fn parameter_name<R: Model<N, M>, const N: usize, const M: usize>(ind
 
 /// A feedforward at rest at the reference `z0` (the rest state on the
 /// branch of `guess`), sample time `h`, BDF order `order`, with the model's
-/// `parameters` (or the spec's if NULL), into `*out`.
+/// `parameters` (or the spec's if NULL), into `*out`; refused for a robot
+/// that is not minimum phase there.
 ///
 /// # Safety
 /// `parameters` is NULL or points to the model's number of parameters,
@@ -154,6 +156,9 @@ pub unsafe fn create<R: Model<N, M>, const N: usize, const M: usize>(
             (Err(e), _) | (_, Err(e)) => return e,
         };
         let Ok(x0) = initial_state_at_rest(&robot, &z0, &guess) else { return FLEXDAE_NO_REST_STATE };
+        if zero_dynamics(&robot, &x0, &SVector::zeros()).is_ok_and(|poles| poles.iter().any(|p| p.re > 0.0)) {
+            return FLEXDAE_NOT_MINIMUM_PHASE;
+        }
         let Ok(feedforward) = Feedforward::new(robot, h, order, x0, 0.0, Options::default()) else { return FLEXDAE_INVALID_ARGUMENT };
         let handle = Box::new(Handle { feedforward, message: Message { bytes: [0; MESSAGE_BYTES], len: 0 } });
         // SAFETY: checked non-NULL above

@@ -24,4 +24,9 @@ pub enum FlexdaeStatus {
     FLEXDAE_BUFFER_TOO_SMALL = 6,
     /// A bug: the library panicked, and the call was stopped at the boundary.
     FLEXDAE_PANIC = 7,
+    /// The robot is not minimum phase at the first reference (its zero
+    /// dynamics have an unstable pole): no causal feedforward exists, and the
+    /// steps would diverge. Its torques come from the stable inversion
+    /// (`flexdae ffw --noncausal`) instead.
+    FLEXDAE_NOT_MINIMUM_PHASE = 8,
 }

@@ -91,3 +91,14 @@ fn parameters_and_their_names_come_through_caller_buffers() {
     assert_eq!(values, Planar5dof::INFO.nominal_parameters);
     assert_eq!(unsafe { std::ffi::CStr::from_ptr(name.as_ptr()) }.to_str().unwrap(), "rb3.mass");
 }
+
+#[test]
+fn a_robot_that_is_not_minimum_phase_gets_no_causal_feedforward() {
+    use flexdae_spatial3r::Spatial3r;
+    let guess = [0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.0];
+    let z = Spatial3r::nominal().output(&nalgebra::SVector::from(guess));
+    let mut handle: *mut Handle<Spatial3r, 8, 3> = null_mut();
+    // SAFETY: the arrays have N and M values
+    let status = unsafe { create::<Spatial3r, 8, 3>(null(), 0.0005, 4, guess.as_ptr(), z.as_ptr(), &mut handle) };
+    assert_eq!((status, handle), (FLEXDAE_NOT_MINIMUM_PHASE, null_mut()));
+}

@@ -23,6 +23,7 @@ mod initial;
 pub mod linalg;
 mod positions;
 mod trajectory;
+pub mod zero_dynamics;
 
 pub use feedforward::{Feedforward, MovingStartError, Options, Sample, SetupError, Startup, StepError};
 pub use initial::{InitialError, initial_state_at_rest};

@@ -92,6 +92,7 @@ fn lib_rs(entry: &Entry) -> TokenStream {
         /// A feedforward at rest at the first reference `z0` (M values; the rest
         /// state on the branch of `guess`, N values), sample time `h`, BDF order
         /// `order`, with `parameters` (or the spec's if NULL), into `*out`.
+        /// FLEXDAE_NOT_MINIMUM_PHASE: no causal feedforward exists from there.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn #create(parameters: *const f64, h: f64, order: usize, guess: *const f64, z0: *const f64, out: *mut *mut #handle) -> FlexdaeStatus {
             unsafe { flexdae_capi::create::<#robot, #n, #m>(parameters, h, order, guess, z0, out.cast::<*mut Inner>()) }
