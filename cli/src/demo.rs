@@ -106,7 +106,7 @@ fn identification_text(experiment: &Experiment, spec: &IdentificationSpec, masse
     for m in masses {
         let _ = write!(
             text,
-            "\n  plant {:+.0} kg ({} kg): {:.4} +- {:.4} kg (off by {:+.4}); without the noise {:.5} kg (off by {:+.5})",
+            "\n  plant {:+.0} kg ({} kg): {:.4} +- {:.4} kg (off by {:+.4}); without the noise {:.7} kg (off by {:+.1e})",
             m.tool_mass_delta_kg,
             m.plant_kg,
             m.estimate_kg,

@@ -10,11 +10,13 @@
 //! weighted by its spread, with sensitivities by central differences of the
 //! simulation; the standard deviations come from the fit's covariance.
 //!
-//! The torque of a digital controller is held over each sample interval, so
-//! the motor acceleration is piecewise constant: the central second
-//! difference of the motor positions at `t_n` is exactly the mean of the
-//! accelerations of the two intervals around it, and the model's torque at
-//! `t_n` is compared with the mean of their two held torques.
+//! The torque of a digital controller is held over each sample interval: the
+//! central second difference of the motor positions at `t_n` is the motor
+//! acceleration averaged over the two intervals around it with triangular
+//! weights, so it is compared with the mean of their two held torques, and
+//! the gearbox torque in the model's prediction is averaged with the same
+//! weights (`(g_{n-1} + 10 g_n + g_{n+1}) / 12`, exact to cubic terms): a
+//! stiff gearbox's torque changes much within a sample.
 
 use flexdae_model::{Model, State};
 use flexdae_solver::RowRoles;
@@ -142,8 +144,9 @@ fn rest_positions<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, q_m
     None
 }
 
-/// The model's motor torque at samples `1 .. len - 1` of `data`, the arm
-/// simulated from rest at the first sample.
+/// The model's motor torque at samples `1 .. len - 2` of `data` (the
+/// gearbox torque averaged as the central difference averages the motor
+/// acceleration), the arm simulated from rest at the first sample.
 pub fn predicted_torques<R: Model<N, M>, const N: usize, const M: usize>(
     robot: &R,
     data: &MotorData<M>,
@@ -157,7 +160,9 @@ pub fn predicted_torques<R: Model<N, M>, const N: usize, const M: usize>(
     // positions and velocities of the samples before, newest last (at rest before t = 0)
     let mut q = vec![rest; order + 1];
     let mut v = vec![SVector::<f64, N>::zeros(); order + 1];
-    let mut torques = Vec::with_capacity(data.q_m.len().saturating_sub(2));
+    // the model's torque at each sample with the central acceleration, and the gearbox torque on the motors
+    let at_rest = State { q_a: rest, q_m: data.q_m[0], v_a: SVector::zeros(), v_m: SVector::zeros() };
+    let (mut torques, mut gearbox) = (Vec::with_capacity(data.q_m.len()), vec![-robot.motor_torque(&at_rest, &SVector::zeros())]);
     for n in 1..data.q_m.len() - 1 {
         let v_m = data.v_m.as_ref().map_or_else(|| (data.q_m[n + 1] - data.q_m[n - 1]) / (2.0 * h), |v| v[n]);
         let a_m = (data.q_m[n + 1] - data.q_m[n] * 2.0 + data.q_m[n - 1]) / (h * h);
@@ -171,8 +176,11 @@ pub fn predicted_torques<R: Model<N, M>, const N: usize, const M: usize>(
         v.rotate_left(1);
         (q[len - 1], v[len - 1]) = (x.q_a, x.v_a);
         torques.push(robot.motor_torque(&x, &a_m));
+        gearbox.push(-robot.motor_torque(&x, &SVector::zeros()));
     }
-    Ok(torques)
+    // the central difference of the positions averages the acceleration over the two intervals
+    // with triangular weights; the gearbox torque, averaged alike, (g[n-1] + 10 g[n] + g[n+1]) / 12
+    Ok((1..gearbox.len() - 1).map(|n| torques[n - 1] - (gearbox[n - 1] - gearbox[n] * 2.0 + gearbox[n + 1]) / 12.0).collect())
 }
 
 /// One BDF step of the arm driven by the motors: from `x.q_a`, the arm
@@ -206,9 +214,9 @@ fn arm_step<R: Model<N, M>, const N: usize, const M: usize>(
 }
 
 /// The torques the model's are compared with: at `t_n`, the mean of the
-/// torques held over the two intervals around it, `n = 1 .. len - 1`.
+/// torques held over the two intervals around it, `n = 1 .. len - 2`.
 fn measured_torques<const M: usize>(data: &MotorData<M>) -> Vec<SVector<f64, M>> {
-    (1..data.u.len() - 1).map(|n| (data.u[n - 1] + data.u[n]) / 2.0).collect()
+    (1..data.u.len() - 2).map(|n| (data.u[n - 1] + data.u[n]) / 2.0).collect()
 }
 
 /// The weighted residual of the parameters `values` (at `indices` of the

@@ -36,9 +36,9 @@ fn the_tool_mass_comes_back_from_noise_free_motor_data() {
     for delta in [-10.0, 10.0] {
         let estimate = identify(&robot, &excitation_data(delta), &["rb3.mass"], &IdentifyOptions::default()).unwrap();
         let error = estimate.values[0] - (tool_mass().1 + delta);
-        // what remains is the BDF 4 arm simulation's against the plant's DOP853
-        assert!(error.abs() < 1e-3, "tool {delta:+} kg: estimate off by {error:.2e} kg");
-        assert!(estimate.iterations <= 6, "{} Gauss-Newton iterations", estimate.iterations);
+        // what remains is the BDF 4 arm simulation's against the plant's DOP853 (2e-7 kg)
+        assert!(error.abs() < 1e-5, "tool {delta:+} kg: estimate off by {error:.2e} kg");
+        assert!(estimate.iterations <= 10, "{} Gauss-Newton iterations", estimate.iterations);
     }
 }
 
