@@ -174,18 +174,22 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         };
         return summary.map(|s| note + &s);
     }
-    if let Ok(poles) = zero_dynamics(robot, x0, &SVector::zeros())
-        && let Some(pole) = poles.first().filter(|p| p.re > 0.0)
-    {
-        return Err(format!(
-            "{}: the robot is not minimum phase at the start (zero-dynamics pole at {:+.1} 1/s, {:.1} Hz), so no causal \
-             feedforward exists: use --noncausal (the whole path, offline) or --preview (the controller's solver)",
-            request.reference.display(),
-            pole.re,
-            frequency_hz(pole)
-        ));
+    if let Some(why) = not_minimum_phase(robot, x0) {
+        return Err(format!("{}: {why}: use --noncausal (the whole path, offline) or --preview (the controller's solver)", request.reference.display()));
     }
     causal(robot, request, reference.t[0], z, x0)
+}
+
+/// Why no causal feedforward exists from the rest state `x0`: its unstable
+/// zero-dynamics pole, if it has one.
+pub fn not_minimum_phase<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x0: &State<N, M>) -> Option<String> {
+    let poles = zero_dynamics(robot, x0, &SVector::zeros()).ok()?;
+    let pole = poles.first().filter(|p| p.re > 0.0)?;
+    Some(format!(
+        "the robot is not minimum phase at the start (zero-dynamics pole at {:+.1} 1/s, {:.1} Hz), so no causal feedforward exists",
+        pole.re,
+        frequency_hz(pole)
+    ))
 }
 
 /// The causal feedforward, step by step from `t0`.

@@ -150,6 +150,9 @@ impl RobotVisitor for Feedforward {
                 Ok(trajectory(&solution.t, &solution.u, &solution.states))
             }
             None => {
+                if let Some(why) = flexdae::ffw::not_minimum_phase(&robot, &x0) {
+                    return Err(format!("{why}: use noncausal=True (the whole path, offline)"));
+                }
                 let solution = solve_trajectory(robot, self.h, self.order.unwrap_or(1), x0, 0.0, &z, Options::default()).map_err(|e| e.to_string())?;
                 Ok(trajectory(&solution.t, &solution.u, &solution.states))
             }

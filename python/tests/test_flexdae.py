@@ -53,7 +53,7 @@ def test_a_non_minimum_phase_robot_needs_and_gets_the_noncausal_feedforward():
     robot = flexdae.Robot(str(SPECS / "spatial3r.yaml"))
     guess = [0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.0]
     z = circle(robot, guess, radius=0.005, seconds=0.2)
-    with pytest.raises(flexdae.FlexdaeError, match="did not converge"):
+    with pytest.raises(flexdae.FlexdaeError, match="not minimum phase at the start"):
         robot.ffw(z, H, order=4, guess=guess)
     solution = robot.ffw(z, H, guess=guess, noncausal=True)
     pre = int(round(-solution["t"][0] / H))
