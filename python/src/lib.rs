@@ -41,17 +41,24 @@ fn matrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> (Vec<f64>, 
     ((0..R).flat_map(|i| (0..C).map(move |j| m[(i, j)])).collect(), vec![R, C])
 }
 
-/// The states' columns and the torques as arrays, one row per sample.
-fn trajectory<const N: usize, const M: usize>(t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> Arrays {
+/// The times and the states' columns as arrays, one row per sample.
+fn states_arrays<const N: usize, const M: usize>(t: &[f64], states: &[State<N, M>]) -> Arrays {
     let column = |name, (data, shape): (Vec<f64>, Vec<usize>)| (name, data, shape);
     vec![
         ("t", t.to_vec(), vec![t.len()]),
-        column("u", stacked(u.iter().copied())),
         column("q_a", stacked(states.iter().map(|x| x.q_a))),
         column("q_m", stacked(states.iter().map(|x| x.q_m))),
         column("v_a", stacked(states.iter().map(|x| x.v_a))),
         column("v_m", stacked(states.iter().map(|x| x.v_m))),
     ]
+}
+
+/// [`states_arrays`] with the torques.
+fn trajectory<const N: usize, const M: usize>(t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> Arrays {
+    let (data, shape) = stacked(u.iter().copied());
+    let mut arrays = states_arrays(t, states);
+    arrays.insert(1, ("u", data, shape));
+    arrays
 }
 
 /// Rows of a 2-D array as vectors of `K`; the error names the argument.
@@ -181,10 +188,9 @@ impl RobotVisitor for Simulate {
             t.push((k + 1) as f64 * self.h);
             states.push(x);
         }
-        let z = stacked(states.iter().map(|x| plant.robot().output(&x.q_a)));
-        let mut arrays = trajectory(&t, &[], &states);
-        arrays.retain(|(name, _, _)| *name != "u");
-        arrays.push(("z", z.0, z.1));
+        let (z, shape) = stacked(states.iter().map(|x| plant.robot().output(&x.q_a)));
+        let mut arrays = states_arrays(&t, &states);
+        arrays.push(("z", z, shape));
         Ok(arrays)
     }
 }
