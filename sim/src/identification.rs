@@ -126,9 +126,10 @@ const CONVERGED_SPREAD: f64 = 1e-3;
 const DIFFERENCE_STEP: f64 = 1e-5;
 
 /// The arm positions at rest with the motors at `q_m`: the springs balance
-/// gravity. Newton on the arm residual from `guess`.
-fn rest_positions<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, q_m: &SVector<f64, M>, guess: SVector<f64, N>) -> Option<SVector<f64, N>> {
-    let mut q_a = guess;
+/// gravity. Newton on the arm residual from the actuated DOFs at their
+/// motors' positions and the others at 0.
+fn rest_positions<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, roles: &RowRoles<N, M>, q_m: &SVector<f64, M>) -> Option<SVector<f64, N>> {
+    let mut q_a = SVector::<f64, N>::from_fn(|k, _| roles.motor_dof.iter().position(|&d| d == k).map_or(0.0, |j| q_m[j]));
     for _ in 0..50 {
         let x = State { q_a, q_m: *q_m, v_a: SVector::zeros(), v_m: SVector::zeros() };
         let r = robot.arm_residual(&x, &SVector::zeros());
@@ -155,8 +156,7 @@ pub fn predicted_torques<R: Model<N, M>, const N: usize, const M: usize>(
     let roles = RowRoles::of::<R>().ok_or_else(|| IdentifyError::Simulation("the model's motors do not name its DOFs".into()))?;
     let h = data.h;
     let alpha = &flexdae_solver::bdf::coefficients(order)[..=order];
-    let guess = SVector::<f64, N>::from_fn(|k, _| roles.motor_dof.iter().position(|&d| d == k).map_or(0.0, |j| data.q_m[0][j]));
-    let rest = rest_positions(robot, &data.q_m[0], guess).ok_or_else(|| IdentifyError::Simulation("no rest state at the first sample".into()))?;
+    let rest = rest_positions(robot, &roles, &data.q_m[0]).ok_or_else(|| IdentifyError::Simulation("no rest state at the first sample".into()))?;
     // positions and velocities of the samples before, newest last (at rest before t = 0)
     let mut q = vec![rest; order + 1];
     let mut v = vec![SVector::<f64, N>::zeros(); order + 1];
@@ -401,8 +401,7 @@ pub fn excitation_run<R: Model<N, M>, const N: usize, const M: usize>(
         return Err(format!("need a frequency for each of the {M} motors (got {})", frequencies.len()));
     }
     let roles = RowRoles::of::<R>().ok_or("the model's motors do not name its DOFs")?;
-    let guess = SVector::<f64, N>::from_fn(|k, _| roles.motor_dof.iter().position(|&d| d == k).map_or(0.0, |j| q_m0[j]));
-    let q_a = rest_positions(&plant, q_m0, guess).ok_or("no rest state at the start of the excitation")?;
+    let q_a = rest_positions(&plant, &roles, q_m0).ok_or("no rest state at the start of the excitation")?;
     let x0 = State { q_a, q_m: *q_m0, v_a: SVector::zeros(), v_m: SVector::zeros() };
     let static_torque = plant.motor_torque(&x0, &SVector::zeros());
     let mut sim = crate::plant::Plant::new(plant, x0, 0.0, crate::plant::Accuracy::default());
