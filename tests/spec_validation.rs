@@ -79,6 +79,18 @@ fn yaml_1_2_numbers_are_numbers() {
 }
 
 #[test]
+fn a_fixed_orientation_enters_the_structure_bit_for_bit() {
+    let text = fs::read_to_string(repo().join("robot-specs/planar5dof.yaml")).unwrap();
+    let turned = text.replacen("    length: [1.0, 0.0, 0.0]\n", "    length: [1.0, 0.0, 0.0]\n    orientation: [0.3, -0.7, 1.1]\n", 1);
+    let spec = flexdae_spec::parse(&turned, "turned").unwrap();
+    assert_eq!(spec.bodies[0].orientation, [0.3, -0.7, 1.1]);
+    // codegen/tests/test_kane.py checks the Python stage's text for the same angles
+    assert!(spec.structure().contains("body rb1\norientation 3fd3333333333333 bfe6666666666666 3ff199999999999a\ndof rb1 ry"), "{}", spec.structure());
+    let plain = flexdae_spec::parse(&text, "plain").unwrap();
+    assert!(!plain.structure().contains("orientation"));
+}
+
+#[test]
 fn planar_inertia_only_warns_about_the_triangle_inequality() {
     let spec = flexdae_spec::load(&repo().join("robot-specs/planar5dof.yaml")).unwrap();
     assert_eq!(spec.warnings.len(), 3, "{:?}", spec.warnings);

@@ -5,8 +5,10 @@ parameter vector ``p`` (in :meth:`RobotSpec.parameters` order) as their first
 input.
 
 Kinematics (the README's robot spec conventions): body ``i`` has the frame
-``T_i = T_{i-1} Trans(l_{i-1}) D_1(q_1) D_2(q_2) ...`` with its DOFs applied in
-spec order, each a rotation about or translation along the current frame's axis.
+``T_i = T_{i-1} Trans(l_{i-1}) Rot(o_i) D_1(q_1) D_2(q_2) ...`` with ``Rot(o_i)``
+its fixed orientation (a constant, identity unless the spec gives one) and its
+DOFs applied in spec order, each a rotation about or translation along the
+current frame's axis.
 
 With generalized speeds ``v = q'`` the partial velocities of body ``i`` are the
 Jacobians ``Jv_i = d p_i / d q`` (centre of mass, base frame) and
@@ -28,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from .spec import INERTIA_KEYS, XYZ, RobotSpec
 
@@ -43,6 +46,26 @@ def rotation(axis: str, angle: ca.SX, trig: tuple[ca.SX, ca.SX] | None = None) -
     if axis == "y":
         return ca.vertcat(ca.horzcat(c, 0, s), ca.horzcat(0, 1, 0), ca.horzcat(-s, 0, c))
     return ca.vertcat(ca.horzcat(c, -s, 0), ca.horzcat(s, c, 0), ca.horzcat(0, 0, 1))
+
+
+def fixed_rotation(orientation: tuple[float, float, float]) -> ca.DM | None:
+    """The constant turn ``Rz(yaw) Ry(pitch) Rx(roll)`` of a body's joint
+    frame, or None for none. Entries within 1e-15 of 0 or +-1 are taken as
+    exact, so that quarter turns leave no products by 6e-17 in the code."""
+    if all(a == 0.0 for a in orientation):
+        return None
+    roll, pitch, yaw = orientation
+    turn = np.array(ca.DM(ca.mtimes([rotation("z", yaw), rotation("y", pitch), rotation("x", roll)])))
+    turn[np.abs(turn) < 1e-15] = 0.0
+    near_one = np.abs(np.abs(turn) - 1.0) < 1e-15
+    turn[near_one] = np.sign(turn[near_one])
+    return ca.DM(turn)
+
+
+def turned(rot: ca.SX, body) -> ca.SX:
+    """The frame ``rot`` turned by ``body``'s fixed orientation."""
+    turn = fixed_rotation(body.orientation)
+    return rot if turn is None else ca.mtimes(rot, turn)
 
 
 def unit(axis: str) -> ca.SX:
@@ -141,6 +164,10 @@ def derive(spec: RobotSpec) -> Derivation:
     tool_position = tool_rotation = None
     for body in spec.bodies:
         origin = origin + ca.mtimes(rot, previous_length)
+        turn = fixed_rotation(body.orientation)
+        if turn is not None:
+            rot = ca.mtimes(rot, turn)
+            omega = ca.mtimes(turn.T, omega)
         for dof in body.joint:
             q, v = q_a[k], v_a[k]
             prefix = f"{body.name}.joint.{dof.axis}"
@@ -253,6 +280,7 @@ def newton_euler(spec: RobotSpec, p: Parameters, q_a: ca.SX, v_a: ca.SX, a_a: ca
         arm = ca.mtimes(rot, previous_length)
         origin = origin + arm
         accel = accel + ca.cross(alpha, arm) + ca.cross(omega, ca.cross(omega, arm))
+        rot = turned(rot, body)
         for dof in body.joint:
             axis = ca.mtimes(rot, unit(dof.axis[1]))
             q, v, a = q_a[k], v_a[k], a_a[k]
@@ -305,6 +333,7 @@ def tool_output(spec: RobotSpec, p: Parameters, q_a: ca.SX, trig: Trig | None = 
     k = 0
     for body in spec.bodies:
         origin = origin + ca.mtimes(rot, previous_length)
+        rot = turned(rot, body)
         for dof in body.joint:
             if dof.is_rotation:
                 rot = ca.mtimes(rot, rotation(dof.axis[1], q_a[k], _trig(trig, k)))

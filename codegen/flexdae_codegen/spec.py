@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import math
 import re
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -86,6 +87,9 @@ class Body:
     inertia: dict[str, float]
     length: tuple[float, float, float]
     joint: tuple[Dof, ...]
+    # fixed turn of the joint frame from the previous body's frame: roll,
+    # pitch, yaw (R = Rz(yaw) Ry(pitch) Rx(roll)); baked into generated code
+    orientation: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -134,6 +138,9 @@ class RobotSpec:
         lines = [STRUCTURE_HEADER]
         for b in self.bodies:
             lines.append(f"body {b.name}")
+            if any(a != 0.0 for a in b.orientation):
+                # the exact bits: the Rust loader writes the same text
+                lines.append("orientation " + " ".join(_bits(a) for a in b.orientation))
             for d in b.joint:
                 lines.append(f"dof {d.body} {d.axis} {d.kind} {d.spring.law}")
         lines.append(f"tool {self.tool_body}")
@@ -200,6 +207,11 @@ class _Checker:
             self.fail(where, f"'{node}' does not match {pattern.pattern}")
             return None
         return node
+
+
+def _bits(value: float) -> str:
+    """The IEEE 754 bits of a double, 16 hex digits."""
+    return f"{struct.unpack('<Q', struct.pack('<d', value))[0]:016x}"
 
 
 def _kind(node) -> str:
@@ -327,7 +339,7 @@ def _check_dof(ck: _Checker, node, where: str, body: str) -> Dof | None:
 
 
 def _check_body(ck: _Checker, node, where: str) -> Body | None:
-    node = ck.mapping(node, where, ("name", "mass", "com", "inertia", "length", "joint"), ())
+    node = ck.mapping(node, where, ("name", "mass", "com", "inertia", "length", "joint"), ("orientation",))
     if node is None:
         return None
     name = ck.string(node.get("name"), f"{where}.name", pattern=BODY_NAME_PATTERN) if "name" in node else None
@@ -357,9 +369,12 @@ def _check_body(ck: _Checker, node, where: str) -> Body | None:
                 )
             if all(d is not None for d in dofs):
                 joint = tuple(dofs)
-    if None in (name, mass, com, inertia, length, joint):
+    orientation = (0.0, 0.0, 0.0)
+    if "orientation" in node:
+        orientation = ck.vector3(node["orientation"], f"{where}.orientation")
+    if None in (name, mass, com, inertia, length, joint, orientation):
         return None
-    return Body(name, mass, com, inertia, length, joint)
+    return Body(name, mass, com, inertia, length, joint, orientation)
 
 
 def validate(data, source: str = "<spec>") -> RobotSpec:

@@ -111,3 +111,72 @@ def test_soft_then_stiff_gearbox_law():
     gap = abs(float(tau_plus) - (high * d_far - (high - low) * w))
     expected_gap = 2 * (high - low) * w * np.exp(-2 * d_far / w)
     assert 0.9 * expected_gap < gap < 1.1 * expected_gap
+
+
+# The pendulum of PENDULUM with its yy and zz moments 0.25 and 0.2, built
+# twice: swinging about y directly, and about the z axis of a joint frame
+# turned by -90 degrees of roll (which carries z onto y, and swaps the body
+# frame's y and z).
+PENDULUM_ABOUT_Y = PENDULUM.replace("yy: 0.2, zz: 0.2", "yy: 0.25, zz: 0.2")
+PENDULUM_TURNED = (
+    PENDULUM.replace("yy: 0.2, zz: 0.2", "yy: 0.2, zz: 0.25")
+    .replace("axis: ry", "axis: rz")
+    .replace("    length:", "    orientation: [-1.5707963267948966, 0.0, 0.0]\n    length:")
+)
+
+
+def test_a_turned_joint_frame_equals_the_untwisted_joint():
+    state = ([0.4], [0.1], [2.0], [1.5])
+    for name, args in [("mass_matrix", state[:1]), ("gravity", state[:1]), ("output", state[:1]),
+                       ("coriolis", state[:1] + state[2:3]), ("spring_forces", state)]:
+        plain, turned = evaluate(PENDULUM_ABOUT_Y, name, *args), evaluate(PENDULUM_TURNED, name, *args)
+        np.testing.assert_allclose(turned, plain, rtol=1e-14, atol=1e-15, err_msg=name)
+    assert evaluate(PENDULUM_TURNED, "mass_matrix", [0.0])[0, 0] == pytest.approx(0.25 + 2.0 * 0.3**2, rel=1e-14)
+
+
+TURNED_CHAIN = """
+name: turned_chain
+gravity: [0.3, -1.2, -9.81]
+bodies:
+  - name: a
+    mass: 3.0
+    com: [0.1, 0.2, 0.3]
+    inertia: {xx: 0.3, yy: 0.2, zz: 0.25, xy: 0.01, xz: -0.02, yz: 0.03}
+    orientation: [0.3, -0.7, 1.1]
+    length: [0.4, -0.1, 0.2]
+    joint:
+      - {axis: rz, kind: actuated, stiffness: 1000.0, damping: 3.0, motor: {inertia: 0.7}}
+      - {axis: rx, kind: elastic, stiffness: 5000.0, damping: 1.0}
+  - name: b
+    mass: 2.0
+    com: [0.2, -0.1, 0.05]
+    inertia: {xx: 0.1, yy: 0.15, zz: 0.12}
+    orientation: [-1.2, 0.4, 2.5]
+    length: [0.3, 0.1, -0.2]
+    joint:
+      - {axis: ty, kind: actuated, stiffness: 2000.0, damping: 2.0, motor: {inertia: 0.4}}
+      - {axis: ry, kind: elastic, stiffness: 3000.0, damping: 1.0}
+tool: {body: b, outputs: [x, rz]}
+"""
+
+
+def test_turned_frames_agree_between_kane_and_newton_euler():
+    """Kane's projections turn the angular velocity into each joint frame,
+    Newton-Euler works in base coordinates: the two must agree on any turn."""
+    r = robot(TURNED_CHAIN)
+    d = kane.derive(r)
+    p = ca.DM([v for _, v in r.parameters()])
+    kane_residual = ca.mtimes(d.mass_matrix, d.a_a) - d.coriolis - d.gravity
+    rnea = kane.newton_euler(r, d.p, d.q_a, d.v_a, d.a_a)
+    f = ca.Function("f", [d.p.vector, d.q_a, d.v_a, d.a_a], [kane_residual, rnea])
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q, v, a = (rng.uniform(-1, 1, 4) for _ in range(3))
+        by_kane, by_rnea = (np.array(x).ravel() for x in f(p, q, v, a))
+        np.testing.assert_allclose(by_kane, by_rnea, rtol=1e-12, atol=1e-12)
+
+
+def test_a_fixed_orientation_is_part_of_the_structure():
+    r = robot(TURNED_CHAIN)
+    assert "orientation 3fd3333333333333 bfe6666666666666 3ff199999999999a" in r.structure()
+    assert "orientation" not in robot(PENDULUM).structure()

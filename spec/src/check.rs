@@ -220,7 +220,7 @@ impl Checker {
     }
 
     fn body(&mut self, node: &Yaml, path: &str) -> Option<Body> {
-        let map = self.mapping(node, path, &["name", "mass", "com", "inertia", "length", "joint"], &[])?;
+        let map = self.mapping(node, path, &["name", "mass", "com", "inertia", "length", "joint"], &["orientation"])?;
         let field = |k: &str| get(&map, k);
         let name = field("name").and_then(|v| self.named(v, &format!("{path}.name"), "^[A-Za-z][A-Za-z0-9_]*$", false));
         let mass = field("mass").and_then(|v| self.number(v, &format!("{path}.mass"), Some((0.0, false))));
@@ -228,7 +228,11 @@ impl Checker {
         let inertia = field("inertia").and_then(|v| self.inertia(v, &format!("{path}.inertia")));
         let length = field("length").and_then(|v| self.vector3(v, &format!("{path}.length")));
         let joint = field("joint").and_then(|v| self.joint(v, &format!("{path}.joint")));
-        Some(Body { name: name?, mass: mass?, com: com?, inertia: inertia?, length: length?, joint: joint? })
+        let orientation = match field("orientation") {
+            Some(v) => self.vector3(v, &format!("{path}.orientation"))?,
+            None => [0.0; 3],
+        };
+        Some(Body { name: name?, mass: mass?, com: com?, inertia: inertia?, length: length?, orientation, joint: joint? })
     }
 
     fn joint(&mut self, node: &Yaml, path: &str) -> Option<Vec<Dof>> {

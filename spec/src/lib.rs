@@ -145,6 +145,10 @@ pub struct Body {
     pub inertia: [f64; 6],
     /// Origin of the next frame, body frame.
     pub length: [f64; 3],
+    /// Fixed turn of the joint frame from the previous body's frame, roll,
+    /// pitch and yaw (rad, `R = Rz(yaw) Ry(pitch) Rx(roll)`), baked into
+    /// generated code; zero for most specs.
+    pub orientation: [f64; 3],
     /// DOFs from the previous body, in order.
     pub joint: Vec<Dof>,
 }
@@ -217,6 +221,11 @@ impl RobotSpec {
         let mut s = format!("{STRUCTURE_HEADER}\n");
         for b in &self.bodies {
             s += &format!("body {}\n", b.name);
+            if b.orientation.iter().any(|&a| a != 0.0) {
+                // the exact bits: the Python stage writes the same text
+                let [roll, pitch, yaw] = b.orientation.map(f64::to_bits);
+                s += &format!("orientation {roll:016x} {pitch:016x} {yaw:016x}\n");
+            }
             for d in &b.joint {
                 let kind = match d.kind {
                     DofKind::Actuated => "actuated",
