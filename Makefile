@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all check-generated python c-lib check-c-header test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
+.PHONY: help venv generate generate-all import-ur5 check-generated python c-lib check-c-header test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
@@ -37,6 +37,13 @@ generate: venv
 generate-all: venv
 	@for spec in $(SPECS); do codegen/generate.sh "$$spec" generated || exit 1; done
 
+# Robot descriptions of example-robot-data (PyPI, installed into the venv).
+ROBOT_DESCRIPTIONS = $$($(VENV)/bin/python -c "import pathlib, pinocchio; print(pathlib.Path(pinocchio.__file__).parents[4] / 'share/example-robot-data/robots')")
+
+# robot-specs/ur5.yaml: the UR5's URDF with the gearboxes of robot-specs/overlays/ur5.yaml.
+import-ur5: venv
+	cargo run --quiet --release -p flexdae -- import-urdf $(ROBOT_DESCRIPTIONS)/ur_description/urdf/ur5_robot.urdf --elasticity robot-specs/overlays/ur5.yaml --out robot-specs/ur5.yaml
+
 # Generated crates are checked in: regenerating every spec must reproduce them byte for byte.
 check-generated: venv
 	@scratch=$$(mktemp -d); trap 'rm -rf "$$scratch"' EXIT; \
@@ -45,7 +52,7 @@ check-generated: venv
 	else echo "generated/ is stale: run 'make generate-all' and commit the result" >&2; exit 1; fi
 
 # Hand-written crates only: the generated ones are formatted by the emitter (prettyplease).
-FORMATTED := -p flexdae-model -p flexdae-spec -p flexdae-solver -p flexdae-inversion -p flexdae-capi -p flexdae-python -p flexdae-sim -p flexdae -p flexdae-emit -p flexdae-tests -p flexdae-benches
+FORMATTED := -p flexdae-model -p flexdae-spec -p flexdae-urdf -p flexdae-solver -p flexdae-inversion -p flexdae-capi -p flexdae-python -p flexdae-sim -p flexdae -p flexdae-emit -p flexdae-tests -p flexdae-benches
 
 lint: venv
 	cargo fmt --check $(FORMATTED)

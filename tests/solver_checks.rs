@@ -5,7 +5,7 @@ use flexdae_model::{Model, State};
 use flexdae_robots::{ROBOTS, RobotVisitor};
 use flexdae_solver::{Feedforward, Options, StepError, initial_state_at_rest};
 use flexdae_tests::{random_vector, rng};
-use nalgebra::SVector;
+use nalgebra::{DMatrix, SVector};
 
 struct RestAndSteps {
     seed: u64,
@@ -23,13 +23,22 @@ impl RobotVisitor for RestAndSteps {
 
     fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
         let mut rng = rng(self.seed);
-        // actuated joints somewhere in the workspace, elastic DOFs undeflected
-        let mut guess: SVector<f64, N> = random_vector(&mut rng, 0.5) + SVector::repeat(0.3);
-        for (k, dof) in R::INFO.dofs.iter().enumerate() {
-            if !R::INFO.motors.contains(dof) {
-                guess[k] = 0.0;
+        // actuated joints somewhere in the workspace, away from its singular
+        // configurations (a stretched elbow, a wrist with two axes aligned),
+        // elastic DOFs undeflected
+        let guess = loop {
+            let mut guess: SVector<f64, N> = random_vector(&mut rng, 0.5) + SVector::repeat(0.3);
+            for (k, dof) in R::INFO.dofs.iter().enumerate() {
+                if !R::INFO.motors.contains(dof) {
+                    guess[k] = 0.0;
+                }
             }
-        }
+            let jacobian = robot.output_jacobian(&guess);
+            let singular_values = DMatrix::from_column_slice(M, N, jacobian.as_slice()).svd(false, false).singular_values;
+            if singular_values.min() > 0.05 * singular_values.max() {
+                break guess;
+            }
+        };
         let z0 = robot.output(&guess);
         let x0: State<N, M> = initial_state_at_rest(&robot, &z0, &guess).map_err(|e| e.to_string())?;
         // at rest: M_a 0 - c - g - tau_a = 0 and Gamma(q_a) = z0

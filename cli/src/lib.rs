@@ -9,5 +9,6 @@ pub mod demo_industrial;
 pub mod eval;
 pub mod ffw;
 pub mod identify;
+pub mod import_urdf;
 pub mod robot;
 pub mod zeros;

@@ -5,7 +5,7 @@
 //! the given states and prints the results as JSON.
 
 use clap::{Parser, Subcommand};
-use flexdae::{analyze, bench, demo, demo_industrial, eval, ffw, identify, zeros};
+use flexdae::{analyze, bench, demo, demo_industrial, eval, ffw, identify, import_urdf, zeros};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -178,6 +178,18 @@ enum Command {
         #[arg(long)]
         parameters: Option<PathBuf>,
     },
+    /// A robot spec from a URDF (bodies, inertias, joint frames) and an
+    /// elasticity overlay (gearboxes, motors, elastic DOFs, tool, outputs).
+    ImportUrdf {
+        /// The robot description (URDF).
+        urdf: PathBuf,
+        /// The elasticity overlay (YAML): see the README's URDF import section.
+        #[arg(long)]
+        elasticity: PathBuf,
+        /// The spec to write (YAML).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -190,6 +202,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval { spec, states } => eval::run(&spec, &states),
+        Command::ImportUrdf { urdf, elasticity, out } => import_urdf::run(&import_urdf::Request { urdf: &urdf, elasticity: &elasticity, out: &out }),
         Command::Analyze { spec, configuration, out, json } => {
             analyze::run(&analyze::Request { spec: &spec, configuration: &configuration, out: out.as_deref(), json })
         }

@@ -1,5 +1,6 @@
 //! Every malformed input of `tests/bad-inputs/` (reference CSVs, `eval` state
-//! files, experiment files, specs, parameter files) and every invalid spec fixture of
+//! files, experiment files, specs, parameter files, motor data, URDFs and
+//! their elasticity overlays) and every invalid spec fixture of
 //! `tests/specs/invalid/`, through the command that reads it: exit code 2, no
 //! panic, a message that names the file and says what is wrong
 //! (`tests/bad-inputs/expected.tsv`), within seconds. Then a spec and an
@@ -51,6 +52,8 @@ fn command_for(kind: &str, file: &str, scratch: &Path) -> Vec<String> {
             let estimate = scratch.join("P.json").display().to_string();
             owned(&["identify", "--spec", "robot-specs/planar5dof.yaml", "--data", file, "--parameters", "rb3.mass", "--out", &estimate])
         }
+        "urdfs" => owned(&["import-urdf", file, "--elasticity", "tests/urdf/oddities.overlay.yaml", "--out", &out]),
+        "overlays" => owned(&["import-urdf", "tests/urdf/oddities.urdf", "--elasticity", file, "--out", &out]),
         other => panic!("no command for {other}"),
     }
 }
@@ -88,7 +91,7 @@ fn every_bad_input_is_refused_with_the_file_and_what_is_wrong() {
     let manifest = std::fs::read_to_string(repo().join("tests/bad-inputs/expected.tsv")).unwrap();
     let cases: Vec<(&str, &str)> = manifest.lines().filter(|l| !l.starts_with('#')).map(|l| l.split_once('\t').unwrap()).collect();
     // every file of the corpus is in the manifest
-    for kind in ["references", "states", "experiments", "specs", "parameters", "motor-data"] {
+    for kind in ["references", "states", "experiments", "specs", "parameters", "motor-data", "urdfs", "overlays"] {
         for entry in std::fs::read_dir(repo().join("tests/bad-inputs").join(kind)).unwrap() {
             let name = format!("{kind}/{}", entry.unwrap().file_name().to_string_lossy());
             assert!(cases.iter().any(|(path, _)| *path == name), "{name} is not in expected.tsv");

@@ -7,13 +7,34 @@ the ``flexdae`` command line, take and return numpy arrays, and raise
 """
 
 import json
+from typing import NamedTuple
 
 import numpy as np
 
 from ._native import FlexdaeError
 from ._native import Robot as _NativeRobot
+from ._native import import_urdf as _import_urdf
 
-__all__ = ["FlexdaeError", "Robot"]
+__all__ = ["FlexdaeError", "ImportedSpec", "Robot", "import_urdf"]
+
+
+class ImportedSpec(NamedTuple):
+    """A spec made by :func:`import_urdf`: its YAML ``text`` and the import's
+    ``notes`` (links welded into others, frames turned onto their axis)."""
+
+    text: str
+    notes: list[str]
+
+
+def import_urdf(urdf, elasticity, out=None):
+    """A robot spec from the URDF file ``urdf`` and the elasticity overlay
+    file ``elasticity`` (``flexdae import-urdf``), also written to ``out`` if
+    given; ``make generate ROBOT=out`` then makes its model."""
+    imported = ImportedSpec(*_import_urdf(str(urdf), str(elasticity)))
+    if out is not None:
+        with open(out, "w", encoding="utf-8") as f:
+            f.write(imported.text)
+    return imported
 
 
 def _array(values):

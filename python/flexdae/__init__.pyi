@@ -1,4 +1,6 @@
+import os
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -41,3 +43,10 @@ class Robot:
         """parameters, std (dicts by name), iterations, condition."""
 
 __all__ = ["FlexdaeError", "Robot"]
+
+class ImportedSpec(NamedTuple):
+    text: str
+    notes: list[str]
+
+def import_urdf(urdf: str | os.PathLike[str], elasticity: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> ImportedSpec:
+    """A robot spec from a URDF and an elasticity overlay (``flexdae import-urdf``)."""

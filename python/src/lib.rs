@@ -351,9 +351,18 @@ impl Robot {
     }
 }
 
+/// A robot spec (YAML text) from a URDF file and an elasticity overlay file
+/// (`flexdae import-urdf`), and the import's notes.
+#[pyfunction]
+fn import_urdf(urdf: PathBuf, elasticity: PathBuf) -> PyResult<(String, Vec<String>)> {
+    let imported = flexdae_urdf::import(&urdf, &elasticity).map_err(|e| error(e.to_string()))?;
+    Ok((imported.text, imported.notes))
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Robot>()?;
+    m.add_function(wrap_pyfunction!(import_urdf, m)?)?;
     m.add("FlexdaeError", m.py().get_type::<FlexdaeError>())?;
     Ok(())
 }

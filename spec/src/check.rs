@@ -1,4 +1,8 @@
 //! The validating walk over the YAML tree. Messages match the Python stage's.
+//!
+//! [`Checker`] is public so that other YAML inputs that hold spec fragments
+//! (the URDF importer's elasticity overlay) are checked by the same rules,
+//! with the same messages.
 
 use crate::{AXES, Body, Dof, DofKind, INERTIA_KEYS, MotorLimits, OUTPUT_NAMES, RobotSpec, SpecError, Spring};
 use nalgebra::Matrix3;
@@ -7,17 +11,22 @@ use yaml_rust2::Yaml;
 /// Keys of the soft-then-stiff spring law.
 const SOFT_STIFF_KEYS: [&str; 3] = ["low", "high", "transition"];
 
-#[derive(Default)]
-struct Checker {
-    problems: Vec<String>,
-    warnings: Vec<String>,
+/// Collects every problem (and warning) of a walk over a YAML tree, each
+/// naming its field path.
+#[derive(Debug, Default)]
+pub struct Checker {
+    /// One line per problem, `path: what`.
+    pub problems: Vec<String>,
+    /// Things allowed but worth a look.
+    pub warnings: Vec<String>,
 }
 
 fn join(path: &str, key: &str) -> String {
     if path.is_empty() { key.to_owned() } else { format!("{path}.{key}") }
 }
 
-fn kind(node: &Yaml) -> String {
+/// What a YAML node is, for messages ("a list of 2", "the string 'x'").
+pub fn kind(node: &Yaml) -> String {
     match node {
         Yaml::Null | Yaml::BadValue => "nothing".into(),
         Yaml::Boolean(_) => "a boolean".into(),
@@ -35,18 +44,22 @@ fn fmt(v: f64) -> String {
     if s.contains(['.', 'e', 'i', 'N']) { s } else { format!("{s}.0") }
 }
 
-type Map<'a> = Vec<(&'a str, &'a Yaml)>;
+/// A checked mapping: its string keys and values, in file order.
+pub type Map<'a> = Vec<(&'a str, &'a Yaml)>;
 
-fn get<'a>(map: &Map<'a>, key: &str) -> Option<&'a Yaml> {
+/// The value of `key` in a checked mapping.
+pub fn get<'a>(map: &Map<'a>, key: &str) -> Option<&'a Yaml> {
     map.iter().find(|(k, _)| *k == key).map(|(_, v)| *v)
 }
 
 impl Checker {
-    fn fail(&mut self, path: &str, what: impl Into<String>) {
+    /// Record a problem at `path`.
+    pub fn fail(&mut self, path: &str, what: impl Into<String>) {
         self.problems.push(format!("{path}: {}", what.into()));
     }
 
-    fn mapping<'a>(&mut self, node: &'a Yaml, path: &str, required: &[&str], optional: &[&str]) -> Option<Map<'a>> {
+    /// A mapping with the `required` keys and no keys beyond `optional`.
+    pub fn mapping<'a>(&mut self, node: &'a Yaml, path: &str, required: &[&str], optional: &[&str]) -> Option<Map<'a>> {
         let Yaml::Hash(hash) = node else {
             self.fail(path, format!("expected a mapping, got {}", kind(node)));
             return None;
@@ -74,7 +87,8 @@ impl Checker {
         Some(map)
     }
 
-    fn number(&mut self, node: &Yaml, path: &str, minimum: Option<(f64, bool)>) -> Option<f64> {
+    /// A finite number, at least (or, `strict`, above) `minimum`.
+    pub fn number(&mut self, node: &Yaml, path: &str, minimum: Option<(f64, bool)>) -> Option<f64> {
         let value = match node {
             Yaml::Integer(i) => *i as f64,
             Yaml::Real(_) => node.as_f64()?,
@@ -101,7 +115,8 @@ impl Checker {
         Some(value)
     }
 
-    fn vector3(&mut self, node: &Yaml, path: &str) -> Option<[f64; 3]> {
+    /// A list of three finite numbers.
+    pub fn vector3(&mut self, node: &Yaml, path: &str) -> Option<[f64; 3]> {
         match node {
             Yaml::Array(items) if items.len() == 3 => {
                 let v: Vec<Option<f64>> = items.iter().enumerate().map(|(i, x)| self.number(x, &format!("{path}[{i}]"), None)).collect();
@@ -114,7 +129,8 @@ impl Checker {
         }
     }
 
-    fn string(&mut self, node: &Yaml, path: &str, choices: Option<&[&str]>) -> Option<String> {
+    /// A string, one of `choices` if given.
+    pub fn string(&mut self, node: &Yaml, path: &str, choices: Option<&[&str]>) -> Option<String> {
         let Yaml::String(s) = node else {
             self.fail(path, format!("expected a string, got {}", kind(node)));
             return None;
@@ -177,7 +193,8 @@ impl Checker {
         Some(Spring::SoftStiff { low, high, transition })
     }
 
-    fn spring(&mut self, node: &Yaml, path: &str) -> Option<Spring> {
+    /// A spring law: a number (linear), `{k1, k3}` or `{low, high, transition}`.
+    pub fn spring(&mut self, node: &Yaml, path: &str) -> Option<Spring> {
         if let Yaml::Hash(h) = node
             && SOFT_STIFF_KEYS.iter().any(|k| h.contains_key(&Yaml::String((*k).to_owned())))
         {
@@ -205,18 +222,22 @@ impl Checker {
         match (kind, get(&map, "motor")) {
             (Some(DofKind::Actuated), None) => self.fail(&format!("{path}.motor"), "missing field (an actuated DOF needs motor: {inertia: ...})"),
             (Some(DofKind::Actuated), Some(motor)) => {
-                let where_ = format!("{path}.motor");
-                if let Some(m) = self.mapping(motor, &where_, &["inertia"], &["torque_limit", "speed_limit"]) {
-                    motor_inertia = get(&m, "inertia").and_then(|v| self.number(v, &format!("{where_}.inertia"), Some((0.0, true))));
-                    let mut limit = |key: &str| get(&m, key).and_then(|v| self.number(v, &format!("{where_}.{key}"), Some((0.0, true))));
-                    motor_limits = MotorLimits { torque: limit("torque_limit"), speed: limit("speed_limit") };
-                }
-                motor_inertia?;
+                let (inertia, limits) = self.motor(motor, &format!("{path}.motor"))?;
+                (motor_inertia, motor_limits) = (Some(inertia), limits);
             }
             (Some(DofKind::Elastic), Some(_)) => self.fail(&format!("{path}.motor"), "only an actuated DOF has a motor"),
             _ => {}
         }
         Some(Dof { axis: axis?, kind: kind?, spring: spring?, damping: damping?, motor_inertia, motor_limits })
+    }
+
+    /// A motor: `{inertia, torque_limit?, speed_limit?}`.
+    pub fn motor(&mut self, node: &Yaml, path: &str) -> Option<(f64, MotorLimits)> {
+        let m = self.mapping(node, path, &["inertia"], &["torque_limit", "speed_limit"])?;
+        let inertia = get(&m, "inertia").and_then(|v| self.number(v, &format!("{path}.inertia"), Some((0.0, true))));
+        let mut limit = |key: &str| get(&m, key).and_then(|v| self.number(v, &format!("{path}.{key}"), Some((0.0, true))));
+        let limits = MotorLimits { torque: limit("torque_limit"), speed: limit("speed_limit") };
+        Some((inertia?, limits))
     }
 
     fn body(&mut self, node: &Yaml, path: &str) -> Option<Body> {

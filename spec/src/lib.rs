@@ -9,7 +9,7 @@
 
 #![deny(missing_docs)]
 
-mod check;
+pub mod check;
 
 use std::fmt;
 use std::path::Path;
@@ -289,25 +289,28 @@ impl yaml_rust2::parser::EventReceiver for NodeCount {
     }
 }
 
-/// Parse and validate spec text; `source` names it in messages.
-pub fn parse(text: &str, source: &str) -> Result<RobotSpec, SpecError> {
+/// Parse one YAML document (the spec's rules: aliases within
+/// [`MAX_EXPANDED_NODES`], one document, an empty text is null); `source`
+/// names it in messages.
+pub fn parse_yaml(text: &str, source: &str) -> Result<yaml_rust2::Yaml, SpecError> {
+    let fail = |problem: String| SpecError { source: source.to_owned(), problems: vec![problem] };
     // the loader copies every alias: count first (a scan error is the loader's to report)
     let mut count = NodeCount::default();
     if yaml_rust2::parser::Parser::new_from_str(text).load(&mut count, true).is_ok() && count.total > MAX_EXPANDED_NODES {
-        return Err(SpecError {
-            source: source.to_owned(),
-            problems: vec![format!("YAML: its aliases expand to more than {MAX_EXPANDED_NODES} nodes (a spec has a few hundred)")],
-        });
+        return Err(fail(format!("YAML: its aliases expand to more than {MAX_EXPANDED_NODES} nodes (a spec has a few hundred)")));
     }
-    let docs = yaml_rust2::YamlLoader::load_from_str(text).map_err(|e| SpecError {
-        source: source.to_owned(),
-        problems: vec![format!("line {}, column {}: invalid YAML: {}", e.marker().line(), e.marker().col() + 1, e.info())],
-    })?;
-    match docs.as_slice() {
-        [doc] => validate(doc, source),
-        [] => validate(&yaml_rust2::Yaml::Null, source),
-        _ => Err(SpecError { source: source.to_owned(), problems: vec!["more than one YAML document".into()] }),
+    let mut docs = yaml_rust2::YamlLoader::load_from_str(text)
+        .map_err(|e| fail(format!("line {}, column {}: invalid YAML: {}", e.marker().line(), e.marker().col() + 1, e.info())))?;
+    match docs.len() {
+        0 => Ok(yaml_rust2::Yaml::Null),
+        1 => Ok(docs.remove(0)),
+        _ => Err(fail("more than one YAML document".into())),
     }
+}
+
+/// Parse and validate spec text; `source` names it in messages.
+pub fn parse(text: &str, source: &str) -> Result<RobotSpec, SpecError> {
+    validate(&parse_yaml(text, source)?, source)
 }
 
 /// Read, parse and validate a spec file.

@@ -143,7 +143,7 @@ fn binary(op: BinaryOp, lhs: &Operand, rhs: &Operand) -> TokenStream {
 
 /// `w op= b` for `w := w op b`, where Rust has the compound operator.
 fn compound(op: BinaryOp, rhs: &Operand) -> Option<TokenStream> {
-    let b = rhs.arithmetic();
+    let b = rhs.value(); // a whole right-hand side: `w *= -0.5` needs no parentheses
     Some(match op {
         BinaryOp::Add => quote!(+= #b),
         BinaryOp::Sub => quote!(-= #b),

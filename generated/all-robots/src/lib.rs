@@ -12,6 +12,7 @@ pub static ROBOTS: &[&RobotInfo] = &[
     &flexdae_planar5dof_fj::INFO,
     &flexdae_planar5dof_sw::INFO,
     &flexdae_spatial3r::INFO,
+    &flexdae_ur5::INFO,
 ];
 /// Something done with one robot model, whatever its dimensions.
 pub trait RobotVisitor {
@@ -74,6 +75,9 @@ pub fn visit<V: RobotVisitor>(
                 flexdae_spatial3r::Spatial3r::from_parameters(parameters)
                     .map(|r| visitor.visit(r)),
             )
+        }
+        "ur5" => {
+            Some(flexdae_ur5::Ur5::from_parameters(parameters).map(|r| visitor.visit(r)))
         }
         _ => None,
     }

@@ -1,0 +1,143 @@
+"""URDF import against Pinocchio reading the same URDF: the imported spec's
+rigid-body dynamics (mass matrix, Coriolis and gravity terms, inverse
+dynamics) and its tool frame, derived by flexdae's own Kane and Newton-Euler
+code, must match Pinocchio's to 1e-9 at random states.
+
+The robots: the UR5 and the Panda of example-robot-data (maintained robot
+descriptions from PyPI) and tests/urdf/oddities.urdf, a small arm with every
+case the importer handles (negative and oblique axes, a prismatic joint,
+fixed joints with turns mid-chain, inertial frames with rpy, welded fixed and
+locked branches). Elastic DOFs the overlay adds are held at zero deflection.
+"""
+
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import flexdae
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "codegen"))
+from flexdae_codegen import kane, spec  # noqa: E402
+
+ROBOTS = Path(pin.__file__).parents[4] / "share" / "example-robot-data" / "robots"
+CASES = {
+    "ur5": (ROBOTS / "ur_description/urdf/ur5_robot.urdf", REPO / "robot-specs/overlays/ur5.yaml"),
+    "panda": (ROBOTS / "panda_description/urdf/panda.urdf", REPO / "tests/urdf/panda.overlay.yaml"),
+    "oddities": (REPO / "tests/urdf/oddities.urdf", REPO / "tests/urdf/oddities.overlay.yaml"),
+}
+# each overlay's tool: link, point in its frame, and the outputs' frame turn
+TOOLS = {
+    "ur5": ("tool0", [0.0, 0.0, 0.1], pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0)),
+    "panda": ("panda_hand_tcp", [0.0, 0.0, 0.0], np.eye(3)),
+    "oddities": ("flange", [0.0, 0.0, 0.05], np.eye(3)),
+}
+LOCKED = {"panda": {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02}, "oddities": {"cable_reel": 0.7}}
+
+
+def imported(name, tmp_path):
+    urdf, overlay = CASES[name]
+    out = tmp_path / f"{name}.yaml"
+    flexdae.import_urdf(urdf, overlay, out)
+    return spec.load(out)
+
+
+def spec_functions(robot):
+    d = kane.derive(robot)
+    p = ca.DM([v for _, v in robot.parameters()])
+    rnea = kane.newton_euler(robot, d.p, d.q_a, d.v_a, d.a_a)
+    f = ca.Function("f", [d.p.vector, d.q_a, d.v_a, d.a_a],
+                    [d.mass_matrix, d.coriolis + d.gravity, rnea, d.tool_position, d.tool_rotation])
+    return lambda q, v, a: [np.array(x) for x in f(p, q, v, a)]
+
+
+def pinocchio_model(name, robot):
+    urdf = str(CASES[name][0])
+    model = pin.buildModelFromUrdf(urdf)
+    locked = LOCKED.get(name, {})
+    if locked:
+        q_ref = pin.neutral(model)
+        for joint, value in locked.items():
+            q_ref[model.joints[model.getJointId(joint)].idx_q] = value
+        model = pin.buildReducedModel(model, [model.getJointId(j) for j in locked], q_ref)
+    model.gravity.linear = np.array(robot.gravity)
+    return model
+
+
+def motion_dofs(model, robot):
+    """For each Pinocchio joint, the index in q_a of its spec DOF (the first DOF of its child link's body)."""
+    names = [d.name for d in robot.dofs]
+    indices = []
+    for j in range(1, model.njoints):
+        child = next(f.name for f in model.frames if f.parentJoint == j and f.type == pin.FrameType.BODY)
+        body = next(b for b in robot.bodies if b.name == child)
+        indices.append(names.index(body.joint[0].name))
+    return indices
+
+
+def pinocchio_q(model, angles):
+    q = np.zeros(model.nq)
+    for j, angle in zip(range(1, model.njoints), angles):
+        joint = model.joints[j]
+        q[joint.idx_q:joint.idx_q + joint.nq] = [np.cos(angle), np.sin(angle)] if joint.nq == 2 else [angle]
+    return q
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_imported_rigid_dynamics_match_pinocchio(name, tmp_path):
+    robot = imported(name, tmp_path)
+    model = pinocchio_model(name, robot)
+    data = model.createData()
+    rows = motion_dofs(model, robot)
+    assert len(rows) == model.nv and len(robot.dofs) >= model.nv
+    evaluate = spec_functions(robot)
+    link, offset, turn = TOOLS[name]
+    tool = model.getFrameId(link)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        angles, speeds, accelerations = (rng.uniform(-1.5, 1.5, model.nv) for _ in range(3))
+        q, v, a = np.zeros(len(robot.dofs)), np.zeros(len(robot.dofs)), np.zeros(len(robot.dofs))
+        q[rows], v[rows], a[rows] = angles, speeds, accelerations
+        m_a, c_g, rnea, position, rotation = evaluate(q, v, a)
+        q_pin = pinocchio_q(model, angles)
+        m_pin = pin.crba(model, data, q_pin)
+        m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
+        close(m_a[np.ix_(rows, rows)], m_pin, "mass matrix")
+        close(-c_g.ravel()[rows], pin.nonLinearEffects(model, data, q_pin, speeds), "Coriolis and gravity")
+        close(rnea.ravel()[rows], pin.rnea(model, data, q_pin, speeds, accelerations), "inverse dynamics")
+        pin.framesForwardKinematics(model, data, q_pin)
+        frame = data.oMf[tool]
+        close(rotation, frame.rotation @ turn, "tool rotation")
+        close(position.ravel(), frame.translation + frame.rotation @ np.array(offset), "tool point")
+
+
+def close(ours, theirs, what):
+    scale = max(1.0, float(np.abs(theirs).max()))
+    assert np.abs(ours - theirs).max() <= 1e-9 * scale, f"{what}: off by {np.abs(ours - theirs).max():.3e}"
+
+
+def test_the_checked_in_ur5_spec_is_the_import_of_its_urdf(tmp_path):
+    urdf, overlay = CASES["ur5"]
+    assert flexdae.import_urdf(urdf, overlay).text == (REPO / "robot-specs/ur5.yaml").read_text(), "run make import-ur5"
+
+
+def test_the_imported_ur5_follows_a_circle_under_its_feedforward():
+    """robot-specs/ur5.yaml through make generate (generated/ur5) and the
+    feedforward: its soft-then-stiff gearboxes from the overlay, gravity on, a
+    50 mm circle of the tool in 0.5 s with the tool's orientation held."""
+    from test_flexdae import H, circle
+
+    robot = flexdae.Robot(str(REPO / "robot-specs/ur5.yaml"))
+    home = [0.3, -1.2, 1.5, -1.9, -1.2, 0.2]
+    z = circle(robot, home, radius=0.05, seconds=0.5)
+    solution = robot.ffw(z, H, order=4, guess=home)
+    run = robot.simulate(solution["u"][:-1], H, z[0], guess=home)
+    position, angles = (np.abs(run["z"] - z)[:, part].max() for part in (slice(0, 3), slice(3, 6)))
+    # open loop, the torque held over each sample: 0.077 mm and 4e-6 mrad measured
+    assert position < 1.5e-4 and angles < 1e-5, (position, angles)
+    # the arm's static torque: the shoulder holds the upper arm and forearm up
+    assert 10.0 < abs(solution["u"][0, 1]) < 150.0, solution["u"][0]

@@ -1,0 +1,185 @@
+//! URDF import: a robot description plus an elasticity overlay to a flexdae
+//! robot spec (`flexdae import-urdf`).
+//!
+//! The URDF gives the bodies (links: mass, centre of mass, inertia), the joint
+//! frames (origins with their fixed `rpy` turns, which become the spec's
+//! `orientation`) and the joint axes. The overlay ([`overlay`]) gives what a
+//! URDF does not: which joints are actuated and through which gearbox
+//! spring, damper and motor, which are passive springs or locked, the elastic
+//! DOFs each joint adds, gravity, and the tool with its outputs. The chain
+//! from base to tool becomes the spec's bodies ([`chain`]); the result is
+//! checked by the spec's own loader before it is returned.
+
+#![deny(missing_docs)]
+
+pub mod chain;
+pub mod frames;
+pub mod overlay;
+mod write;
+
+use chain::{Converter, Tree, spec_name};
+use flexdae_spec::RobotSpec;
+use nalgebra::Vector3;
+use std::fmt;
+use std::path::Path;
+
+/// The largest URDF read (those of maintained description packages are below 100 kB).
+pub const MAX_URDF_BYTES: u64 = 16 << 20;
+
+/// Why an import failed: every problem, each naming its file and its joint, link or field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportError {
+    /// One line per problem, starting with the file it is in.
+    pub problems: Vec<String>,
+}
+
+impl fmt::Display for ImportError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.problems.join("\n"))
+    }
+}
+
+impl std::error::Error for ImportError {}
+
+/// A spec made from a URDF.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    /// The spec, as loaded back from its text.
+    pub spec: RobotSpec,
+    /// The spec's YAML text.
+    pub text: String,
+    /// What the import did that a user should know (welded links, turned frames).
+    pub notes: Vec<String>,
+}
+
+fn in_file(file: &str, problems: Vec<String>) -> ImportError {
+    ImportError { problems: problems.into_iter().map(|p| format!("{file}: {p}")).collect() }
+}
+
+/// Every number of the URDF that the import reads must be finite.
+fn check_finite(robot: &urdf_rs::Robot) -> Vec<String> {
+    let mut problems = Vec::new();
+    let mut check = |what: String, values: &[f64]| {
+        if values.iter().any(|v| !v.is_finite()) {
+            problems.push(format!("{what}: not a finite number ({values:?})"));
+        }
+    };
+    for link in &robot.links {
+        let i = &link.inertial;
+        check(format!("link {}: inertial origin", link.name), &[i.origin.xyz.0, i.origin.rpy.0].concat());
+        check(format!("link {}: mass", link.name), &[i.mass.value]);
+        check(format!("link {}: inertia", link.name), &[i.inertia.ixx, i.inertia.iyy, i.inertia.izz, i.inertia.ixy, i.inertia.ixz, i.inertia.iyz]);
+    }
+    for joint in &robot.joints {
+        check(format!("joint {}: origin", joint.name), &[joint.origin.xyz.0, joint.origin.rpy.0].concat());
+        check(format!("joint {}: axis", joint.name), &joint.axis.xyz.0);
+    }
+    problems
+}
+
+/// Well-formed XML, or where it is not (the URDF reader's own messages do not say).
+fn check_xml(text: &str) -> Result<(), String> {
+    use xml::common::Position;
+    let mut reader = xml::reader::EventReader::from_str(text);
+    loop {
+        match reader.next() {
+            Ok(xml::reader::XmlEvent::EndDocument) => return Ok(()),
+            Ok(_) => {}
+            Err(e) => return Err(format!("line {}, column {}: invalid XML: {}", e.position().row + 1, e.position().column + 1, e.msg())),
+        }
+    }
+}
+
+/// Convert URDF text and overlay text; the names are the files', for messages.
+pub fn convert(urdf: &str, urdf_name: &str, overlay_text: &str, overlay_name: &str) -> Result<Imported, ImportError> {
+    check_xml(urdf).map_err(|e| in_file(urdf_name, vec![e]))?;
+    let robot = urdf_rs::read_from_string(urdf).map_err(|e| in_file(urdf_name, vec![format!("invalid URDF: {e}")]))?;
+    let overlay = overlay::parse(overlay_text, overlay_name).map_err(|e| in_file(overlay_name, e.problems))?;
+    let mut urdf_problems = check_finite(&robot);
+    let tree = Tree::new(&robot, &mut urdf_problems);
+    if !urdf_problems.is_empty() {
+        return Err(in_file(urdf_name, urdf_problems));
+    }
+    let roots = tree.roots();
+    let base = match (&overlay.base, roots.as_slice()) {
+        (Some(base), _) => base.clone(),
+        (None, [root]) => (*root).to_owned(),
+        (None, _) => {
+            return Err(in_file(
+                overlay_name,
+                vec![format!("base: missing, and the URDF has {} root links ({}): name the base link", roots.len(), roots.join(", "))],
+            ));
+        }
+    };
+    let mut converter = Converter::new(&tree, &overlay);
+    let known: Vec<&str> = robot.joints.iter().map(|j| j.name.as_str()).collect();
+    for role in &overlay.joints {
+        if !known.contains(&role.joint.as_str()) {
+            converter.problems.push(format!("joints.{}: no joint of that name in {urdf_name}", role.joint));
+        }
+    }
+    let built = converter.bodies(&base);
+    if !(converter.problems.is_empty() && converter.urdf_problems.is_empty()) {
+        let mut error = in_file(urdf_name, converter.urdf_problems);
+        error.problems.extend(in_file(overlay_name, converter.problems).problems);
+        return Err(error);
+    }
+    let Some((mut bodies, mut comments, tool_turn)) = built else { return Err(in_file(overlay_name, vec!["the chain could not be built".into()])) };
+    let tool_offset = place_tool(&overlay.tool, &mut bodies, &mut comments, &tool_turn);
+    let spec = RobotSpec {
+        name: spec_name(overlay.name.as_deref().unwrap_or(&robot.name)).to_lowercase(),
+        gravity: overlay.gravity,
+        tool_body: bodies.last().map(|b| b.name.clone()).unwrap_or_default(),
+        tool_offset,
+        outputs: overlay.tool.outputs.clone(),
+        bodies,
+        warnings: Vec::new(),
+    };
+    let file = |name: &str| Path::new(name).file_name().map_or_else(|| name.to_owned(), |f| f.to_string_lossy().into_owned());
+    let header = [
+        format!("Imported by `flexdae import-urdf` from {} (robot '{}')", file(urdf_name), robot.name),
+        format!("with the elasticity overlay {}. Regenerate rather than edit.", file(overlay_name)),
+        "Each body is a URDF link in its URDF frame (turned where its joint axis is".into(),
+        "not +x, +y or +z); `orientation` is the joint origin's rpy.".into(),
+    ];
+    let text = write::spec_text(&spec, &header, &comments);
+    let spec = flexdae_spec::parse(&text, "the imported spec").map_err(|e| in_file(overlay_name, e.problems))?;
+    Ok(Imported { spec, text, notes: converter.notes })
+}
+
+/// The tool offset, in the frame of the spec's last body; with a
+/// `tool.orientation`, that body is a new massless one at the tool point.
+fn place_tool(tool: &overlay::Tool, bodies: &mut Vec<flexdae_spec::Body>, comments: &mut Vec<String>, link_turn: &nalgebra::Matrix3<f64>) -> [f64; 3] {
+    let offset = (link_turn.transpose() * Vector3::from(tool.offset)).into();
+    let (Some(turn), Some(link)) = (tool.orientation, bodies.last_mut()) else { return offset };
+    link.length = offset;
+    let orientation = frames::to_rpy(&(link_turn.transpose() * frames::from_rpy(turn)));
+    bodies.push(flexdae_spec::Body {
+        name: "tool_frame".into(),
+        mass: 0.0,
+        com: [0.0; 3],
+        inertia: [0.0; 6],
+        length: [0.0; 3],
+        orientation,
+        joint: Vec::new(),
+    });
+    comments.push(format!("the outputs' frame: link {} turned by the overlay's tool.orientation", tool.link));
+    [0.0; 3]
+}
+
+fn read(path: &Path, limit: u64) -> Result<String, ImportError> {
+    let name = path.display().to_string();
+    let size = std::fs::metadata(path).map_err(|e| in_file(&name, vec![format!("cannot read file: {e}")]))?.len();
+    if size > limit {
+        return Err(in_file(&name, vec![format!("file of {size} bytes, more than the {limit} read")]));
+    }
+    let bytes = std::fs::read(path).map_err(|e| in_file(&name, vec![format!("cannot read file: {e}")]))?;
+    String::from_utf8(bytes).map_err(|_| in_file(&name, vec!["not UTF-8 text".into()]))
+}
+
+/// Import the URDF file `urdf` with the overlay file `overlay`.
+pub fn import(urdf: &Path, overlay: &Path) -> Result<Imported, ImportError> {
+    let urdf_text = read(urdf, MAX_URDF_BYTES)?;
+    let overlay_text = read(overlay, flexdae_spec::MAX_SPEC_BYTES)?;
+    convert(&urdf_text, &urdf.display().to_string(), &overlay_text, &overlay.display().to_string())
+}
