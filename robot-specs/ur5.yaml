@@ -68,7 +68,7 @@ bodies:
     orientation: [-1.57079632679, 0.0, 0.0]
     length: [0.0, 0.0, 0.1]
     joint: []
-  - name: tool_frame  # the outputs' frame: link tool0 turned by the overlay's tool.orientation
+  - name: tool_frame  # the outputs' frame: link tool0's URDF frame, turned by tool.orientation if given
     mass: 0.0
     com: [0.0, 0.0, 0.0]
     inertia: {}

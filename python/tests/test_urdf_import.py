@@ -10,6 +10,7 @@ fixed joints with turns mid-chain, inertial frames with rpy, welded fixed and
 locked branches). Elastic DOFs the overlay adds are held at zero deflection.
 """
 
+import re
 import sys
 from pathlib import Path
 
@@ -74,9 +75,15 @@ def motion_dofs(model, robot):
     indices = []
     for j in range(1, model.njoints):
         child = next(f.name for f in model.frames if f.parentJoint == j and f.type == pin.FrameType.BODY)
-        body = next(b for b in robot.bodies if b.name == child)
+        body = next(b for b in robot.bodies if b.name == spec_name(child))
         indices.append(names.index(body.joint[0].name))
     return indices
+
+
+def spec_name(link):
+    """The importer's body name of a URDF link."""
+    name = re.sub(r"[^A-Za-z0-9]", "_", link)
+    return name if name[0].isalpha() else f"l_{name}"
 
 
 def pinocchio_q(model, angles):
@@ -96,7 +103,7 @@ def test_imported_rigid_dynamics_match_pinocchio(name, tmp_path):
     assert len(rows) == model.nv and len(robot.dofs) >= model.nv
     evaluate = spec_functions(robot)
     link, offset, turn = TOOLS[name]
-    tool = model.getFrameId(link)
+    tool = model.getFrameId(link, pin.FrameType.BODY)
     rng = np.random.default_rng(3)
     for _ in range(5):
         angles, speeds, accelerations = (rng.uniform(-1.5, 1.5, model.nv) for _ in range(3))

@@ -13,12 +13,12 @@
 //! of the parent, the body's `orientation` is `A_p^T R(rpy) A`, the parent's
 //! `length` is `A_p^T xyz`, and its mass data are turned by `A^T`.
 
+use crate::description::{Joint, JointType, Link, Robot};
 use crate::frames::{MassProperties, Transform, about, to_rpy};
 use crate::overlay::{Motion, Overlay};
 use flexdae_spec::{Body, Dof, DofKind, MotorLimits};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
-use urdf_rs::{Joint, JointType, Link};
 
 /// The URDF indexed by link.
 pub struct Tree<'a> {
@@ -30,19 +30,19 @@ pub struct Tree<'a> {
 
 impl<'a> Tree<'a> {
     /// Index `robot`; a link with two parents or a joint to an unknown link is an error.
-    pub fn new(robot: &'a urdf_rs::Robot, problems: &mut Vec<String>) -> Self {
+    pub fn new(robot: &'a Robot, problems: &mut Vec<String>) -> Self {
         let links: HashMap<&str, &Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
         let (mut parent, mut children) = (HashMap::new(), HashMap::<&str, Vec<&Joint>>::new());
         for joint in &robot.joints {
-            for end in [&joint.parent.link, &joint.child.link] {
+            for end in [&joint.parent, &joint.child] {
                 if !links.contains_key(end.as_str()) {
-                    problems.push(format!("joint {}: no link named '{end}'", joint.name));
+                    problems.push(format!("{}: no link named '{end}'", joint.at()));
                 }
             }
-            if parent.insert(joint.child.link.as_str(), joint).is_some() {
-                problems.push(format!("link {}: child of two joints (a URDF is a tree)", joint.child.link));
+            if parent.insert(joint.child.as_str(), joint).is_some() {
+                problems.push(format!("{}: its child link {} is the child of another joint too (a URDF is a tree)", joint.at(), joint.child));
             }
-            children.entry(joint.parent.link.as_str()).or_default().push(joint);
+            children.entry(joint.parent.as_str()).or_default().push(joint);
         }
         Self { links, parent, children }
     }
@@ -66,24 +66,19 @@ impl<'a> Tree<'a> {
                 return Err(format!("tool.link: '{tool}' does not hang below the base link '{base}'"));
             };
             joints.push(*joint);
-            link = joint.parent.link.as_str();
+            link = joint.parent.as_str();
         }
         joints.reverse();
         Ok(joints)
     }
 }
 
-/// `revolute`, `prismatic`, ... as URDF writes it.
-fn kind_name(kind: &JointType) -> String {
-    format!("{kind:?}").to_lowercase()
-}
-
 /// The joint's unit axis, or why it has none.
 fn unit_axis(joint: &Joint) -> Result<Vector3<f64>, String> {
-    let axis = Vector3::from(joint.axis.xyz.0);
+    let axis = Vector3::from(joint.axis);
     let norm = axis.norm();
     if !(norm.is_finite() && norm > 1e-12) {
-        return Err(format!("joint {}: axis {:?} has no direction", joint.name, joint.axis.xyz.0));
+        return Err(format!("{}: axis {:?} has no direction", joint.at(), joint.axis));
     }
     Ok(axis / norm)
 }
@@ -113,25 +108,21 @@ pub fn spec_name(urdf_name: &str) -> String {
 
 /// A link's own mass data, in its frame.
 fn own_mass(link: &Link) -> MassProperties {
-    let i = &link.inertial.inertia;
-    let tensor = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-    let at = Transform::origin(link.inertial.origin.xyz.0, link.inertial.origin.rpy.0);
-    MassProperties { mass: link.inertial.mass.value, com: Vector3::zeros(), inertia: tensor }.moved(&at)
+    let [xx, yy, zz, xy, xz, yz] = link.inertial.inertia;
+    let tensor = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+    let at = Transform::origin(link.inertial.origin.xyz, link.inertial.origin.rpy);
+    MassProperties { mass: link.inertial.mass, com: Vector3::zeros(), inertia: tensor }.moved(&at)
 }
 
 /// Where a joint puts its child at `position` (the joint's origin, then its motion).
 fn placement(joint: &Joint, position: f64) -> Result<Transform, String> {
-    let origin = Transform::origin(joint.origin.xyz.0, joint.origin.rpy.0);
-    let motion = match joint.joint_type {
+    let origin = Transform::origin(joint.origin.xyz, joint.origin.rpy);
+    let motion = match joint.kind {
         JointType::Fixed => return Ok(origin),
         JointType::Revolute | JointType::Continuous => Transform { rotation: about(&unit_axis(joint)?, position), translation: Vector3::zeros() },
         JointType::Prismatic => Transform { rotation: Matrix3::identity(), translation: unit_axis(joint)? * position },
         _ => {
-            return Err(format!(
-                "joint {}: a {} joint cannot be imported (revolute, continuous, prismatic and fixed can)",
-                joint.name,
-                kind_name(&joint.joint_type)
-            ));
+            return Err(format!("{}: a {} joint cannot be imported (revolute, continuous, prismatic and fixed can)", joint.at(), joint.kind));
         }
     };
     Ok(origin.then(&motion))
@@ -179,20 +170,21 @@ impl<'a> Converter<'a> {
                 Some(Motion::Locked(at)) => format!(", locked at {at}"),
                 _ => String::new(),
             };
-            comments.push(format!("URDF link {}, joint {} ({}{locked})", joint.child.link, joint.name, kind_name(&joint.joint_type)));
+            comments.push(format!("URDF link {}, joint {} ({}{locked})", joint.child, joint.name, joint.kind));
         }
         Some((bodies, comments, turn))
     }
 
     /// The body of one chain joint; sets the parent's `length`.
     fn body(&mut self, joint: &Joint, parent_turn: &Matrix3<f64>, parent: &mut Body, on_chain: &[&str]) -> Option<(Body, Matrix3<f64>)> {
-        if joint.mimic.is_some() {
-            self.urdf_problems.push(format!("joint {}: a mimic joint cannot be imported", joint.name));
+        let locked = matches!(self.overlay.role(&joint.name).and_then(|r| r.motion.as_ref()), Some(Motion::Locked(_)));
+        if joint.mimic && !locked {
+            self.urdf_problems.push(format!("{}: a mimic joint between base and tool cannot be imported (lock it in the overlay)", joint.at()));
             return None;
         }
-        if !matches!(joint.joint_type, JointType::Revolute | JointType::Continuous | JointType::Prismatic | JointType::Fixed) {
-            let kind = kind_name(&joint.joint_type);
-            self.urdf_problems.push(format!("joint {}: a {kind} joint cannot be imported (revolute, continuous, prismatic and fixed can)", joint.name));
+        if !matches!(joint.kind, JointType::Revolute | JointType::Continuous | JointType::Prismatic | JointType::Fixed) {
+            let kind = &joint.kind;
+            self.urdf_problems.push(format!("{}: a {kind} joint cannot be imported (revolute, continuous, prismatic and fixed can)", joint.at()));
             return None;
         }
         let role = self.overlay.role(&joint.name);
@@ -213,8 +205,8 @@ impl<'a> Converter<'a> {
         }
         parent.length = (parent_turn.transpose() * placed.translation).into();
         let relative = parent_turn.transpose() * placed.rotation * turn;
-        let orientation = if relative == placed.rotation && !matches!(motion, Some(Motion::Locked(_))) { joint.origin.rpy.0 } else { to_rpy(&relative) };
-        let child = joint.child.link.as_str();
+        let orientation = if relative == placed.rotation && !matches!(motion, Some(Motion::Locked(_))) { joint.origin.rpy } else { to_rpy(&relative) };
+        let child = joint.child.as_str();
         let mut body = Body { name: spec_name(child), mass: 0.0, com: [0.0; 3], inertia: [0.0; 6], length: [0.0; 3], orientation, joint: dofs };
         let mass = self.welded_mass(child, on_chain)?;
         set_mass(&mut body, &mass, &turn);
@@ -224,7 +216,7 @@ impl<'a> Converter<'a> {
     /// Where a chain joint puts its child, the frame turn `A` of the child's
     /// body, and the joint's own DOF (none if fixed or locked).
     fn placed_motion(&mut self, joint: &Joint, motion: Option<&Motion>) -> Option<(Transform, Matrix3<f64>, Vec<Dof>)> {
-        let moves = !matches!(joint.joint_type, JointType::Fixed);
+        let moves = !matches!(joint.kind, JointType::Fixed);
         Some(match (motion, moves) {
             (Some(Motion::Locked(at)), true) => (placement(joint, *at).map_err(|e| self.urdf_problems.push(e)).ok()?, Matrix3::identity(), Vec::new()),
             (None, false) => (placement(joint, 0.0).ok()?, Matrix3::identity(), Vec::new()),
@@ -236,18 +228,14 @@ impl<'a> Converter<'a> {
                         "joint {}: its axis {:?} is not +x, +y or +z: body {}'s frame is the link's turned so that the axis is its {letter}",
                         joint.name,
                         axis.as_slice(),
-                        spec_name(&joint.child.link)
+                        spec_name(&joint.child)
                     ));
                 }
                 let dof = self.motion_dof(joint, m, letter)?;
                 (placement(joint, 0.0).map_err(|e| self.urdf_problems.push(e)).ok()?, turn, vec![dof])
             }
             (None, true) => {
-                self.problems.push(format!(
-                    "joints.{}: missing (a {} joint between base and tool: give actuated, passive or locked)",
-                    joint.name,
-                    kind_name(&joint.joint_type)
-                ));
+                self.problems.push(format!("joints.{}: missing (a {} joint between base and tool: give actuated, passive or locked)", joint.name, joint.kind));
                 return None;
             }
             (Some(_), false) => {
@@ -259,13 +247,13 @@ impl<'a> Converter<'a> {
 
     /// The spec DOF of a joint's own motion.
     fn motion_dof(&mut self, joint: &Joint, motion: &Motion, letter: char) -> Option<Dof> {
-        let kind = if matches!(joint.joint_type, JointType::Prismatic) { 't' } else { 'r' };
+        let kind = if matches!(joint.kind, JointType::Prismatic) { 't' } else { 'r' };
         let axis = format!("{kind}{letter}");
-        let from_urdf = |v: f64| (v.is_finite() && v > 0.0).then_some(v);
+        let from_urdf = |v: Option<f64>| v.filter(|&v| v > 0.0);
         match motion {
             Motion::Actuated { gearbox, motor_inertia, limits } => {
                 // limits the overlay does not give come from the URDF's <limit>
-                let limits = MotorLimits { torque: limits.torque.or(from_urdf(joint.limit.effort)), speed: limits.speed.or(from_urdf(joint.limit.velocity)) };
+                let limits = MotorLimits { torque: limits.torque.or(from_urdf(joint.effort)), speed: limits.speed.or(from_urdf(joint.velocity)) };
                 Some(Dof {
                     axis,
                     kind: DofKind::Actuated,
@@ -298,7 +286,7 @@ impl<'a> Converter<'a> {
             if role.is_some_and(|r| !r.elastic.is_empty()) {
                 self.problems.push(format!("joints.{}.elastic: the joint is off the chain from base to tool; only chain joints may add DOFs", joint.name));
             }
-            let at = match (&joint.joint_type, role.and_then(|r| r.motion.clone())) {
+            let at = match (&joint.kind, role.and_then(|r| r.motion.clone())) {
                 (JointType::Fixed, None) => 0.0,
                 (JointType::Fixed, Some(_)) => {
                     self.problems.push(format!("joints.{}: a fixed joint in the URDF; nothing to say of it", joint.name));
@@ -306,7 +294,6 @@ impl<'a> Converter<'a> {
                 }
                 (_, Some(Motion::Locked(at))) => at,
                 (kind, _) => {
-                    let kind = kind_name(kind);
                     self.problems.push(format!(
                         "joints.{}: a {kind} joint off the chain (at link {link}) must be locked, e.g. joints: {{{}: {{locked: 0.0}}}}",
                         joint.name, joint.name
@@ -315,9 +302,9 @@ impl<'a> Converter<'a> {
                 }
             };
             let pose = placement(joint, at).map_err(|e| self.urdf_problems.push(e)).ok()?;
-            let branch = self.welded_mass(&joint.child.link, on_chain)?;
+            let branch = self.welded_mass(&joint.child, on_chain)?;
             if branch.mass > 0.0 {
-                self.notes.push(format!("link {}: welded into {} ({} kg)", joint.child.link, spec_name(link), branch.mass));
+                self.notes.push(format!("link {}: welded into {} ({} kg)", joint.child, spec_name(link), branch.mass));
             }
             mass = mass.welded(&branch.moved(&pose));
         }

@@ -13,13 +13,14 @@
 #![deny(missing_docs)]
 
 pub mod chain;
+pub mod description;
 pub mod frames;
 pub mod overlay;
 mod write;
 
 use chain::{Converter, Tree, spec_name};
 use flexdae_spec::RobotSpec;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use std::fmt;
 use std::path::Path;
 
@@ -56,46 +57,11 @@ fn in_file(file: &str, problems: Vec<String>) -> ImportError {
     ImportError { problems: problems.into_iter().map(|p| format!("{file}: {p}")).collect() }
 }
 
-/// Every number of the URDF that the import reads must be finite.
-fn check_finite(robot: &urdf_rs::Robot) -> Vec<String> {
-    let mut problems = Vec::new();
-    let mut check = |what: String, values: &[f64]| {
-        if values.iter().any(|v| !v.is_finite()) {
-            problems.push(format!("{what}: not a finite number ({values:?})"));
-        }
-    };
-    for link in &robot.links {
-        let i = &link.inertial;
-        check(format!("link {}: inertial origin", link.name), &[i.origin.xyz.0, i.origin.rpy.0].concat());
-        check(format!("link {}: mass", link.name), &[i.mass.value]);
-        check(format!("link {}: inertia", link.name), &[i.inertia.ixx, i.inertia.iyy, i.inertia.izz, i.inertia.ixy, i.inertia.ixz, i.inertia.iyz]);
-    }
-    for joint in &robot.joints {
-        check(format!("joint {}: origin", joint.name), &[joint.origin.xyz.0, joint.origin.rpy.0].concat());
-        check(format!("joint {}: axis", joint.name), &joint.axis.xyz.0);
-    }
-    problems
-}
-
-/// Well-formed XML, or where it is not (the URDF reader's own messages do not say).
-fn check_xml(text: &str) -> Result<(), String> {
-    use xml::common::Position;
-    let mut reader = xml::reader::EventReader::from_str(text);
-    loop {
-        match reader.next() {
-            Ok(xml::reader::XmlEvent::EndDocument) => return Ok(()),
-            Ok(_) => {}
-            Err(e) => return Err(format!("line {}, column {}: invalid XML: {}", e.position().row + 1, e.position().column + 1, e.msg())),
-        }
-    }
-}
-
 /// Convert URDF text and overlay text; the names are the files', for messages.
 pub fn convert(urdf: &str, urdf_name: &str, overlay_text: &str, overlay_name: &str) -> Result<Imported, ImportError> {
-    check_xml(urdf).map_err(|e| in_file(urdf_name, vec![e]))?;
-    let robot = urdf_rs::read_from_string(urdf).map_err(|e| in_file(urdf_name, vec![format!("invalid URDF: {e}")]))?;
+    let robot = description::parse(urdf).map_err(|problems| in_file(urdf_name, problems))?;
     let overlay = overlay::parse(overlay_text, overlay_name).map_err(|e| in_file(overlay_name, e.problems))?;
-    let mut urdf_problems = check_finite(&robot);
+    let mut urdf_problems = Vec::new();
     let tree = Tree::new(&robot, &mut urdf_problems);
     if !urdf_problems.is_empty() {
         return Err(in_file(urdf_name, urdf_problems));
@@ -147,23 +113,26 @@ pub fn convert(urdf: &str, urdf_name: &str, overlay_text: &str, overlay_name: &s
     Ok(Imported { spec, text, notes: converter.notes })
 }
 
-/// The tool offset, in the frame of the spec's last body; with a
-/// `tool.orientation`, that body is a new massless one at the tool point.
-fn place_tool(tool: &overlay::Tool, bodies: &mut Vec<flexdae_spec::Body>, comments: &mut Vec<String>, link_turn: &nalgebra::Matrix3<f64>) -> [f64; 3] {
+/// The tool offset, in the frame of the spec's last body. The outputs'
+/// angles are those of the tool link's URDF frame, turned by
+/// `tool.orientation` if given: where the spec's frame of that link differs
+/// (a turn, or a link frame turned onto its joint axis), the last body is a
+/// new massless one at the tool point in that frame.
+fn place_tool(tool: &overlay::Tool, bodies: &mut Vec<flexdae_spec::Body>, comments: &mut Vec<String>, link_turn: &Matrix3<f64>) -> [f64; 3] {
     let offset = (link_turn.transpose() * Vector3::from(tool.offset)).into();
-    let (Some(turn), Some(link)) = (tool.orientation, bodies.last_mut()) else { return offset };
+    let frame = link_turn.transpose() * tool.orientation.map_or_else(Matrix3::identity, frames::from_rpy);
+    let Some(link) = bodies.last_mut().filter(|_| frame != Matrix3::identity()) else { return offset };
     link.length = offset;
-    let orientation = frames::to_rpy(&(link_turn.transpose() * frames::from_rpy(turn)));
     bodies.push(flexdae_spec::Body {
         name: "tool_frame".into(),
         mass: 0.0,
         com: [0.0; 3],
         inertia: [0.0; 6],
         length: [0.0; 3],
-        orientation,
+        orientation: tool.orientation.filter(|_| *link_turn == Matrix3::identity()).unwrap_or_else(|| frames::to_rpy(&frame)),
         joint: Vec::new(),
     });
-    comments.push(format!("the outputs' frame: link {} turned by the overlay's tool.orientation", tool.link));
+    comments.push(format!("the outputs' frame: link {}'s URDF frame, turned by tool.orientation if given", tool.link));
     [0.0; 3]
 }
 
