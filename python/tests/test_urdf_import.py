@@ -12,6 +12,7 @@ locked branches). Elastic DOFs the overlay adds are held at zero deflection.
 
 import re
 import sys
+from xml.etree import ElementTree
 from pathlib import Path
 
 import casadi as ca
@@ -40,13 +41,6 @@ TOOLS = {
 LOCKED = {"panda": {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02}, "oddities": {"cable_reel": 0.7}}
 
 
-def imported(name, tmp_path):
-    urdf, overlay = CASES[name]
-    out = tmp_path / f"{name}.yaml"
-    flexdae.import_urdf(urdf, overlay, out)
-    return spec.load(out)
-
-
 def spec_functions(robot):
     d = kane.derive(robot)
     p = ca.DM([v for _, v in robot.parameters()])
@@ -56,17 +50,20 @@ def spec_functions(robot):
     return lambda q, v, a: [np.array(x) for x in f(p, q, v, a)]
 
 
-def pinocchio_model(name, robot):
-    urdf = str(CASES[name][0])
-    model = pin.buildModelFromUrdf(urdf)
-    locked = LOCKED.get(name, {})
-    if locked:
-        q_ref = pin.neutral(model)
-        for joint, value in locked.items():
-            q_ref[model.joints[model.getJointId(joint)].idx_q] = value
-        model = pin.buildReducedModel(model, [model.getJointId(j) for j in locked], q_ref)
-    model.gravity.linear = np.array(robot.gravity)
-    return model
+def reduced(model, locked):
+    """``model`` with the joints ``locked`` (name: position) held."""
+    if not locked:
+        return model
+    q_ref = pin.neutral(model)
+    for joint, value in locked.items():
+        q_ref[model.joints[model.getJointId(joint)].idx_q] = value
+    return pin.buildReducedModel(model, [model.getJointId(j) for j in locked], q_ref)
+
+
+def spec_name(link):
+    """The importer's body name of a URDF link."""
+    name = re.sub(r"[^A-Za-z0-9]", "_", link)
+    return name if name[0].isalpha() else f"l_{name}"
 
 
 def motion_dofs(model, robot):
@@ -80,12 +77,6 @@ def motion_dofs(model, robot):
     return indices
 
 
-def spec_name(link):
-    """The importer's body name of a URDF link."""
-    name = re.sub(r"[^A-Za-z0-9]", "_", link)
-    return name if name[0].isalpha() else f"l_{name}"
-
-
 def pinocchio_q(model, angles):
     q = np.zeros(model.nq)
     for j, angle in zip(range(1, model.njoints), angles):
@@ -94,18 +85,25 @@ def pinocchio_q(model, angles):
     return q
 
 
-@pytest.mark.parametrize("name", list(CASES))
-def test_imported_rigid_dynamics_match_pinocchio(name, tmp_path):
-    robot = imported(name, tmp_path)
-    model = pinocchio_model(name, robot)
+def close(ours, theirs, what):
+    scale = max(1.0, float(np.abs(theirs).max()))
+    assert np.abs(ours - theirs).max() <= 1e-9 * scale, f"{what}: off by {np.abs(ours - theirs).max():.3e}"
+
+
+def compare_with_pinocchio(spec_file, model, tool, samples=5):
+    """The spec's M_a, c + g, inverse dynamics and tool pose against
+    Pinocchio's ``model`` at random states; ``tool`` is (link, point in its
+    frame, the outputs' turn from its frame)."""
+    robot = spec.load(spec_file)
+    model.gravity.linear = np.array(robot.gravity)
     data = model.createData()
     rows = motion_dofs(model, robot)
     assert len(rows) == model.nv and len(robot.dofs) >= model.nv
     evaluate = spec_functions(robot)
-    link, offset, turn = TOOLS[name]
-    tool = model.getFrameId(link, pin.FrameType.BODY)
+    link, offset, turn = tool
+    frame_id = model.getFrameId(link, pin.FrameType.BODY)
     rng = np.random.default_rng(3)
-    for _ in range(5):
+    for _ in range(samples):
         angles, speeds, accelerations = (rng.uniform(-1.5, 1.5, model.nv) for _ in range(3))
         q, v, a = np.zeros(len(robot.dofs)), np.zeros(len(robot.dofs)), np.zeros(len(robot.dofs))
         q[rows], v[rows], a[rows] = angles, speeds, accelerations
@@ -117,14 +115,61 @@ def test_imported_rigid_dynamics_match_pinocchio(name, tmp_path):
         close(-c_g.ravel()[rows], pin.nonLinearEffects(model, data, q_pin, speeds), "Coriolis and gravity")
         close(rnea.ravel()[rows], pin.rnea(model, data, q_pin, speeds, accelerations), "inverse dynamics")
         pin.framesForwardKinematics(model, data, q_pin)
-        frame = data.oMf[tool]
+        frame = data.oMf[frame_id]
         close(rotation, frame.rotation @ turn, "tool rotation")
         close(position.ravel(), frame.translation + frame.rotation @ np.array(offset), "tool point")
 
 
-def close(ours, theirs, what):
-    scale = max(1.0, float(np.abs(theirs).max()))
-    assert np.abs(ours - theirs).max() <= 1e-9 * scale, f"{what}: off by {np.abs(ours - theirs).max():.3e}"
+@pytest.mark.parametrize("name", list(CASES))
+def test_imported_rigid_dynamics_match_pinocchio(name, tmp_path):
+    urdf, overlay = CASES[name]
+    out = tmp_path / f"{name}.yaml"
+    flexdae.import_urdf(urdf, overlay, out)
+    compare_with_pinocchio(out, reduced(pin.buildModelFromUrdf(str(urdf)), LOCKED.get(name, {})), TOOLS[name])
+
+
+def sweep_overlay(model, urdf):
+    """An overlay for the chain to the body with the most joints above it: its
+    first six joints actuated, the others passive springs (mimic ones locked),
+    every joint off the chain locked at zero. Returns it, the tool link and the
+    locked joints."""
+    bodies = [f for f in model.frames if f.type == pin.FrameType.BODY]
+    deepest = max(bodies, key=lambda f: len(model.supports[f.parentJoint]))
+    chain = [model.names[j] for j in model.supports[deepest.parentJoint][1:]]
+    mimic = {j.get("name") for j in ElementTree.parse(urdf).getroot().iter("joint") if j.find("mimic") is not None}
+    moving = [j for j in chain if j not in mimic]
+    motors = moving[:6]
+    lines = ["joints:"]
+    lines += [f"  {j}: {{actuated: {{stiffness: 1.0e4, damping: 1.0, motor: {{inertia: 0.1}}}}}}" for j in motors]
+    lines += [f"  {j}: {{passive: {{stiffness: 100.0, damping: 0.1}}}}" for j in moving[6:]]
+    locked = {model.names[j]: 0.0 for j in range(1, model.njoints) if model.names[j] not in moving}
+    lines += [f"  {j}: {{locked: 0.0}}" for j in locked]
+    outputs = ", ".join(["x", "y", "z", "rx", "ry", "rz"][:len(motors)])
+    lines.append(f"tool: {{link: {deepest.name}, outputs: [{outputs}]}}")
+    return "\n".join(lines) + "\n", deepest.name, locked, len(motors)
+
+
+def test_every_robot_of_example_robot_data_imports_and_matches_pinocchio(tmp_path):
+    """Each URDF of the package (arms, hands, legged robots, humanoids): the
+    chain to its deepest body, as sweep_overlay sets it up."""
+    matched, skipped = [], []
+    for urdf in sorted(ROBOTS.rglob("*.urdf")):
+        try:
+            model = pin.buildModelFromUrdf(str(urdf))
+            overlay, tool, locked, motors = sweep_overlay(model, urdf)
+            model = reduced(model, locked)
+        except (RuntimeError, ValueError) as e:  # Pinocchio cannot read or reduce it
+            skipped.append(f"{urdf.name}: {str(e).splitlines()[0]}")
+            continue
+        if motors == 0:
+            skipped.append(f"{urdf.name}: nothing moves")
+            continue
+        (tmp_path / "overlay.yaml").write_text(overlay)
+        flexdae.import_urdf(urdf, tmp_path / "overlay.yaml", tmp_path / "spec.yaml")
+        compare_with_pinocchio(tmp_path / "spec.yaml", model, (tool, [0.0, 0.0, 0.0], np.eye(3)), samples=3)
+        matched.append(urdf.name)
+    print(f"{len(matched)} URDFs matched; skipped: {skipped}")
+    assert len(matched) >= 60, skipped
 
 
 def test_the_checked_in_ur5_spec_is_the_import_of_its_urdf(tmp_path):
