@@ -12,8 +12,8 @@ locked branches). Elastic DOFs the overlay adds are held at zero deflection.
 
 import re
 import sys
-from xml.etree import ElementTree
 from pathlib import Path
+from xml.etree import ElementTree
 
 import casadi as ca
 import numpy as np
