@@ -11,6 +11,7 @@ plant's run, which carries the sample hold's own error).
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -43,8 +44,9 @@ def path_error(delta_kg, torques, z, nominal_run, h):
     return delta_kg, float(np.abs(outputs - z).max() * 1e3), float(np.abs(outputs - nominal_run).max() * 1e3)
 
 
-def sweep(client, deltas_kg, h=0.001):
-    """The path error of every tool-mass error, computed on the cluster behind `client`."""
+def sweep(client, deltas_kg, h=0.001, show_progress=False):
+    """The path error of every tool-mass error, computed on the cluster behind
+    `client`; `show_progress` draws Dask's progress bar of the runs."""
     robot = flexdae.Robot(SPEC)
     z = reference(robot, h)
     torques = robot.ffw(z, h, order=1, guess=GUESS)["u"][:-1]
@@ -52,6 +54,10 @@ def sweep(client, deltas_kg, h=0.001):
     # the shared inputs go to the workers once
     shared = [client.scatter(a, broadcast=True) for a in (torques, z, nominal_run)]
     futures = [client.submit(path_error, float(d), *shared, h, pure=False) for d in deltas_kg]
+    if show_progress:
+        from dask.distributed import progress
+
+        progress(futures)
     return sorted(client.gather(futures))
 
 
@@ -63,7 +69,7 @@ def main():
     from dask.distributed import Client, LocalCluster
 
     with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True) as cluster, Client(cluster) as client:
-        table = sweep(client, np.linspace(-10.0, 10.0, args.masses))
+        table = sweep(client, np.linspace(-10.0, 10.0, args.masses), show_progress=sys.stderr.isatty())
     print("tool mass error [kg]  max path error [mm]  of it the tool mass [mm]")
     for delta, error, share in table:
         print(f"{delta:+20.3f}  {error:19.6f}  {share:24.6f}")
