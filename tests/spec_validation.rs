@@ -1,6 +1,7 @@
-//! Spec validation on the Rust side: one failing fixture per error class (the
-//! same fixtures the Python stage's tests read), and every spec in
-//! `robot-specs/` agreeing with the crate generated from it.
+//! Spec validation: one failing fixture per error class, each with its full
+//! list of problems (the code generator's tests read them too, through its
+//! command line), and every spec in `robot-specs/` agreeing with the crate
+//! generated from it.
 
 use flexdae_robots::ROBOTS;
 use std::fs;
@@ -20,25 +21,27 @@ fn yaml_files(dir: &Path) -> Vec<PathBuf> {
     files
 }
 
+/// A fixture's expected problems: its leading `# expect: ` lines, in order.
+fn expected_problems(text: &str) -> Vec<&str> {
+    text.lines().map_while(|l| l.strip_prefix("# expect: ")).collect()
+}
+
 #[test]
-fn every_invalid_fixture_is_rejected_with_its_message() {
+fn every_invalid_fixture_is_rejected_with_its_full_list_of_problems() {
     let files = yaml_files(&repo().join("tests/specs/invalid"));
     assert!(files.len() >= 20, "expected the full set of fixtures, found {}", files.len());
     let mut failures = Vec::new();
     for path in files {
         let text = fs::read_to_string(&path).unwrap();
-        let expect =
-            text.lines().next().and_then(|l| l.strip_prefix("# expect: ")).unwrap_or_else(|| panic!("{}: first line must be '# expect: ...'", path.display()));
+        let expected = expected_problems(&text);
+        assert!(!expected.is_empty(), "{}: must start with '# expect: ...' lines", path.display());
         match flexdae_spec::load(&path) {
-            Ok(_) => failures.push(format!("{}: accepted, expected '{expect}'", path.display())),
+            Ok(_) => failures.push(format!("{}: accepted, expected {expected:?}", path.display())),
+            Err(e) if e.problems != expected => failures.push(format!("{}: expected {expected:#?}, got {:#?}", path.display(), e.problems)),
             Err(e) => {
-                let message = e.to_string();
                 let source = path.display().to_string();
-                if !message.contains(expect) {
-                    failures.push(format!("{}: expected '{expect}', got:\n{message}", path.display()));
-                }
-                if !message.lines().all(|l| l.starts_with(&source)) {
-                    failures.push(format!("{}: every line must name the file:\n{message}", path.display()));
+                if !e.to_string().lines().all(|l| l.starts_with(&source)) {
+                    failures.push(format!("{}: every line must name the file:\n{e}", path.display()));
                 }
             }
         }
@@ -84,7 +87,6 @@ fn a_fixed_orientation_enters_the_structure_bit_for_bit() {
     let turned = text.replacen("    length: [1.0, 0.0, 0.0]\n", "    length: [1.0, 0.0, 0.0]\n    orientation: [0.3, -0.7, 1.1]\n", 1);
     let spec = flexdae_spec::parse(&turned, "turned").unwrap();
     assert_eq!(spec.bodies[0].orientation, [0.3, -0.7, 1.1]);
-    // codegen/tests/test_kane.py checks the Python stage's text for the same angles
     assert!(spec.structure().contains("body rb1\norientation 3fd3333333333333 bfe6666666666666 3ff199999999999a\ndof rb1 ry"), "{}", spec.structure());
     let plain = flexdae_spec::parse(&text, "plain").unwrap();
     assert!(!plain.structure().contains("orientation"));

@@ -3,14 +3,13 @@
 import casadi as ca
 import numpy as np
 import pytest
-from ruamel.yaml import YAML
 
 from conftest import REPO
 from flexdae_codegen import functions, kane, spec
 
 
 def robot(text: str) -> spec.RobotSpec:
-    return spec.validate(YAML(typ="safe").load(text))
+    return spec.loads(text)
 
 
 PENDULUM = """

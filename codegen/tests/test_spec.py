@@ -1,4 +1,7 @@
-"""Spec validation: the shared fixtures, YAML 1.2 numbers, parameters and structure."""
+"""The spec as the Python stage reads it, from the one validator (the Rust
+loader, through ``flexdae-emit --spec``): every invalid fixture's full list
+of problems through the stage's command line, YAML 1.2 numbers, parameters
+and structure."""
 
 import sys
 from pathlib import Path
@@ -18,20 +21,12 @@ def test_there_is_a_fixture_per_error_class():
 
 
 @pytest.mark.parametrize("path", INVALID, ids=[p.stem for p in INVALID])
-def test_invalid_fixture_is_rejected_with_its_message(path: Path):
-    expect = path.read_text().splitlines()[0].removeprefix("# expect: ")
-    with pytest.raises(spec.SpecError) as info:
-        spec.load(path)
-    message = str(info.value)
-    assert expect in message
-    assert all(line.startswith(str(path)) for line in message.splitlines())
-
-
-@pytest.mark.parametrize("path", INVALID[:3], ids=[p.stem for p in INVALID[:3]])
-def test_command_line_reports_problems_without_traceback(path, capsys):
+def test_invalid_fixture_gets_its_full_list_of_problems_and_no_traceback(path: Path, capsys):
+    expected = [line.removeprefix("# expect: ") for line in path.read_text().splitlines() if line.startswith("# expect: ")]
+    assert expected, f"{path}: no '# expect: ' lines"
     assert main([str(path), "--check"]) == 2
-    err = capsys.readouterr().err
-    assert "Traceback" not in err and err.strip()
+    shown = display_name(path)
+    assert capsys.readouterr().err.splitlines() == [f"{shown}: {problem}" for problem in expected]
 
 
 def test_yaml_1_2_exponent_floats_are_numbers():
@@ -64,16 +59,13 @@ def test_planar_parameters_and_structure():
 
 def test_tool_offset_defaults_to_the_body_length():
     text = PLANAR.read_text().replace("  offset: [0.2, 0.0, 0.0]\n", "")
-    from ruamel.yaml import YAML
-
-    robot = spec.validate(YAML(typ="safe").load(text))
-    assert robot.tool_offset == (0.2, 0.0, 0.0)
+    assert spec.loads(text).tool_offset == (0.2, 0.0, 0.0)
 
 
 def test_all_problems_are_reported_at_once():
-    data = {"name": "x", "gravity": [0, 0], "bodies": [], "tool": {"body": "a", "outputs": ["x"]}, "extra": 1}
+    text = "name: x\ngravity: [0, 0]\nbodies: []\ntool: {body: a, outputs: [x]}\nextra: 1\n"
     with pytest.raises(spec.SpecError) as info:
-        spec.validate(data, "multi.yaml")
+        spec.loads(text, "multi.yaml")
     assert info.value.problems == [
         "extra: unknown key (allowed: name, gravity, bodies, tool)",
         "gravity: expected a list of 3 numbers, got a list of 2",
@@ -107,7 +99,7 @@ def test_motor_limits_are_checked_but_are_not_model_parameters(tmp_path):
 
 def test_a_spec_file_of_megabytes_is_refused_unread(tmp_path):
     big = tmp_path / "big.yaml"
-    big.write_text("# padding\n" * (spec.MAX_SPEC_BYTES // 10 + 1))
+    big.write_text("# padding\n" * ((1 << 20) // 10 + 1))
     with pytest.raises(spec.SpecError) as info:
         spec.load(big)
     assert "a spec is a few kB, and more than 1048576 is refused unread" in str(info.value)

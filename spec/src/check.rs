@@ -1,4 +1,4 @@
-//! The validating walk over the YAML tree. Messages match the Python stage's.
+//! The validating walk over the YAML tree.
 //!
 //! [`Checker`] is public so that other YAML inputs that hold spec fragments
 //! (the URDF importer's elasticity overlay) are checked by the same rules,

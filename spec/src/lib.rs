@@ -1,11 +1,12 @@
-//! Robot spec loading and validation, the runtime twin of
-//! `codegen/flexdae_codegen/spec.py`.
+//! Robot spec loading and validation: the only validator of specs. The
+//! command line and the libraries load specs with it at run time, and the
+//! code generator's Python stage reads what it accepted (`flexdae-emit
+//! --spec`, canonical JSON).
 //!
 //! The spec format is described in the README. Loading collects every problem,
 //! each naming the field path and what is allowed, into one [`SpecError`]; it
-//! never panics. YAML is read as YAML 1.2 (`1.0e5` is a number). The same rules
-//! and messages as the Python stage are kept in step by the shared fixtures in
-//! `tests/specs/invalid`.
+//! never panics. YAML is read as YAML 1.2 (`1.0e5` is a number). The fixtures
+//! in `tests/specs/invalid` each list their full set of problems.
 
 #![deny(missing_docs)]
 
@@ -87,7 +88,8 @@ impl Spring {
         }
     }
 
-    fn coefficients(&self) -> Vec<(&'static str, f64)> {
+    /// The law's coefficients: parameter name suffix and value.
+    pub fn coefficients(&self) -> Vec<(&'static str, f64)> {
         match *self {
             Self::Linear { k } => vec![("stiffness", k)],
             Self::Cubic { k1, k3 } => vec![("stiffness.k1", k1), ("stiffness.k3", k3)],

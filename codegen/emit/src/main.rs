@@ -5,10 +5,15 @@
 //!
 //! `flexdae-emit --c-api generated/<name> --out DIR`: the robot's C library
 //! crate and header ([`c_api`]).
+//!
+//! `flexdae-emit --spec SPEC.yaml [--display NAME]`: the spec validated, as
+//! canonical JSON for the Python stage ([`spec_json`]); its problems on
+//! stderr, `NAME: field.path: what`, and exit code 2.
 
 mod c_api;
 mod ir;
 mod robot_crate;
+mod spec_json;
 mod straight_line;
 
 use robot_crate::{Entry, REGISTRY_DIR};
@@ -17,7 +22,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 fn usage() -> String {
-    "usage: flexdae-emit IR.json --out DIR, or flexdae-emit --c-api generated/<name> --out DIR".to_owned()
+    "usage: flexdae-emit IR.json --out DIR, flexdae-emit --c-api generated/<name> --out DIR, or flexdae-emit --spec SPEC.yaml [--display NAME]".to_owned()
 }
 
 /// What to write.
@@ -26,6 +31,8 @@ enum Job {
     Robot { ir: PathBuf, out: PathBuf },
     /// The C library of a generated robot crate.
     CLibrary { robot: PathBuf, out: PathBuf },
+    /// A spec, validated, as canonical JSON; `display` names it in messages.
+    Spec { path: PathBuf, display: Option<String> },
 }
 
 fn parse_args() -> Result<Job, String> {
@@ -33,6 +40,8 @@ fn parse_args() -> Result<Job, String> {
     match args.as_slice() {
         [c, robot, flag, out] if c == "--c-api" && flag == "--out" => Ok(Job::CLibrary { robot: robot.into(), out: out.into() }),
         [ir, flag, out] if flag == "--out" => Ok(Job::Robot { ir: ir.into(), out: out.into() }),
+        [s, path] if s == "--spec" => Ok(Job::Spec { path: path.into(), display: None }),
+        [s, path, d, display] if s == "--spec" && d == "--display" => Ok(Job::Spec { path: path.into(), display: Some(display.clone()) }),
         _ => Err(usage()),
     }
 }
@@ -99,6 +108,7 @@ fn run() -> Result<(), String> {
     let (ir_path, out) = match parse_args()? {
         Job::Robot { ir, out } => (ir, out),
         Job::CLibrary { robot, out } => return c_library(&robot, &out),
+        Job::Spec { .. } => return Err(usage()),
     };
     let text = fs::read_to_string(&ir_path).map_err(|e| format!("{}: {e}", ir_path.display()))?;
     let doc: ir::Document = serde_json::from_str(&text).map_err(|e| format!("{}: not a model IR: {e}", ir_path.display()))?;
@@ -123,7 +133,26 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
+/// Print the canonical JSON of the spec at `path`; a spec that fails
+/// validation prints its problems and exits with 2.
+fn spec(path: &Path, display: Option<&str>) -> ExitCode {
+    match flexdae_spec::load(path) {
+        Ok(spec) => {
+            println!("{}", spec_json::canonical(&spec));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            let source = display.map_or(e.source, str::to_owned);
+            eprintln!("{}", flexdae_spec::SpecError { source, problems: e.problems });
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    if let Ok(Job::Spec { path, display }) = parse_args() {
+        return spec(&path, display.as_deref());
+    }
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,4 +1,5 @@
 # expect: bodies[2].joint[0].stiffness.k2: unknown key (allowed: k1, k3)
+# expect: bodies[2].joint[0].stiffness.k3: missing field
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:

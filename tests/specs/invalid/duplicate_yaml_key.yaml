@@ -1,4 +1,4 @@
-# expect: invalid YAML
+# expect: line 7, column 11: invalid YAML: String("mass"): duplicated key in mapping
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:

@@ -1,4 +1,4 @@
-# expect: bodies[2].inertia: inertia tensor is not positive semi-definite
+# expect: bodies[2].inertia: inertia tensor is not positive semi-definite (smallest eigenvalue -0.9622372447984806)
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:

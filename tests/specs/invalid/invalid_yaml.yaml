@@ -1,4 +1,4 @@
-# expect: invalid YAML
+# expect: line 30, column 1: invalid YAML: while parsing a flow sequence, expected ',' or ']'
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:

@@ -1,4 +1,4 @@
-# expect: bodies[0].joint[0].motor: missing field
+# expect: bodies[0].joint[0].motor: missing field (an actuated DOF needs motor: {inertia: ...})
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:

@@ -1,4 +1,4 @@
-# expect: bodies[0].joint[0].damping: must be a finite number
+# expect: bodies[0].joint[0].damping: must be a finite number (got .inf)
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:

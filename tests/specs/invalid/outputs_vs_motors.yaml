@@ -1,4 +1,4 @@
-# expect: tool.outputs: 3 outputs but 2 actuated DOFs
+# expect: tool.outputs: 3 outputs but 2 actuated DOFs; the numbers must be equal
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:

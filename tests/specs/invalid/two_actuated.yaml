@@ -1,4 +1,5 @@
 # expect: bodies[1].joint: 2 actuated DOFs (ry, rz); at most one per body
+# expect: tool.outputs: 2 outputs but 3 actuated DOFs; the numbers must be equal
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:

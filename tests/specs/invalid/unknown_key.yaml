@@ -1,4 +1,4 @@
-# expect: bodies[0].colour: unknown key
+# expect: bodies[0].colour: unknown key (allowed: name, mass, com, inertia, length, joint, orientation)
 name: planar5dof
 gravity: [0.0, 0.0, 0.0]
 bodies:
