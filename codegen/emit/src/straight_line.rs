@@ -279,14 +279,24 @@ fn part(f: &Function, instructions: &[Instruction], first: usize, slot: &mut [Op
 
 /// The Rust function for `f`, with `p` (the parameter vector) as first input.
 pub fn emit(f: &Function) -> Result<TokenStream, String> {
+    let parts = parts_of(f)?;
+    let header = Header::of(f);
+    Ok(match parts.as_slice() {
+        [only] => whole_function(f, only, &header),
+        _ => function_in_parts(f, &parts, &header),
+    })
+}
+
+/// The function's instructions as straight-line parts of at most
+/// [`part_size`] instructions each.
+fn parts_of(f: &Function) -> Result<Vec<Part>, String> {
     let instructions = f.decode()?;
     let size = part_size(instructions.len());
     let crossing = read_by_later_parts(&instructions, f.work_size, size);
     let mut slot: Vec<Option<Operand>> = vec![None; f.work_size];
     let mut parts = Vec::new();
     for (index, chunk) in instructions.chunks(size).enumerate() {
-        let first = index * size;
-        parts.push(part(f, chunk, first, &mut slot, &crossing)?);
+        parts.push(part(f, chunk, index * size, &mut slot, &crossing)?);
         // what the next part may read of this one's locals is in the work array
         for (w, s) in slot.iter_mut().enumerate() {
             if matches!(s, Some(Operand::Local(_))) {
@@ -294,54 +304,89 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
             }
         }
     }
+    Ok(parts)
+}
 
-    let name = format_ident!("{}", f.name);
-    let input_params = |used: &[bool]| -> Vec<TokenStream> {
-        f.inputs
+/// `name: &[f64; size]` for each input (`_name` where `used` is false).
+fn input_params(f: &Function, used: &[bool]) -> Vec<TokenStream> {
+    f.inputs
+        .iter()
+        .zip(used)
+        .map(|(i, used)| {
+            let n = if *used { format_ident!("{}", i.name) } else { format_ident!("_{}", i.name) };
+            let size = Literal::usize_unsuffixed(i.size);
+            quote!(#n: &[f64; #size])
+        })
+        .collect()
+}
+
+/// `name: &mut [[f64; rows]; cols]` for each output (`_name` where `used` is false).
+fn output_params(f: &Function, used: &[bool]) -> Vec<TokenStream> {
+    f.outputs
+        .iter()
+        .zip(used)
+        .map(|(o, used)| {
+            let n = if *used { format_ident!("{}", o.name) } else { format_ident!("_{}", o.name) };
+            let (r, c) = (Literal::usize_unsuffixed(o.rows), Literal::usize_unsuffixed(o.cols));
+            quote!(#n: &mut [[f64; #r]; #c])
+        })
+        .collect()
+}
+
+/// What the public function has however it is emitted: its name, docs,
+/// output parameters and the zeroing of sparse outputs.
+struct Header {
+    name: proc_macro2::Ident,
+    doc: String,
+    shape_doc: Vec<String>,
+    outputs: Vec<TokenStream>,
+    zeroing: Vec<TokenStream>,
+}
+
+impl Header {
+    fn of(f: &Function) -> Self {
+        let zeroing = f
+            .outputs
             .iter()
-            .zip(used)
-            .map(|(i, used)| {
-                let n = if *used { format_ident!("{}", i.name) } else { format_ident!("_{}", i.name) };
-                let size = Literal::usize_unsuffixed(i.size);
-                quote!(#n: &[f64; #size])
-            })
-            .collect()
-    };
-    let output_params = |used: &[bool]| -> Vec<TokenStream> {
-        f.outputs
-            .iter()
-            .zip(used)
-            .map(|(o, used)| {
-                let n = if *used { format_ident!("{}", o.name) } else { format_ident!("_{}", o.name) };
+            .filter(|o| o.nonzeros.len() < o.rows * o.cols)
+            .map(|o| {
+                let n = format_ident!("{}", o.name);
                 let (r, c) = (Literal::usize_unsuffixed(o.rows), Literal::usize_unsuffixed(o.cols));
-                quote!(#n: &mut [[f64; #r]; #c])
+                quote!(*#n = [[0.0; #r]; #c];)
             })
-            .collect()
-    };
-    let outputs = output_params(&vec![true; f.outputs.len()]);
-    let zeroing = f.outputs.iter().filter(|o| o.nonzeros.len() < o.rows * o.cols).map(|o| {
-        let n = format_ident!("{}", o.name);
-        let (r, c) = (Literal::usize_unsuffixed(o.rows), Literal::usize_unsuffixed(o.cols));
-        quote!(*#n = [[0.0; #r]; #c];)
-    });
-    let doc = format!(" {}", f.doc);
-    let shape_doc = f.outputs.iter().map(|o| format!(" `{}`: {}x{}, {} structural non-zeros.", o.name, o.rows, o.cols, o.nonzeros.len()));
-    if let [only] = parts.as_slice() {
-        let inputs = input_params(&only.used_inputs);
-        let (declarations, body) = (&only.declarations, &only.body);
-        return Ok(quote! {
-            #[doc = #doc]
-            #[doc = ""]
-            #(#[doc = #shape_doc])*
-            #[inline]
-            pub fn #name(#(#inputs,)* #(#outputs,)*) {
-                #(#declarations)*
-                #(#zeroing)*
-                #(#body)*
-            }
-        });
+            .collect();
+        Self {
+            name: format_ident!("{}", f.name),
+            doc: format!(" {}", f.doc),
+            shape_doc: f.outputs.iter().map(|o| format!(" `{}`: {}x{}, {} structural non-zeros.", o.name, o.rows, o.cols, o.nonzeros.len())).collect(),
+            outputs: output_params(f, &vec![true; f.outputs.len()]),
+            zeroing,
+        }
     }
-    let all_inputs = input_params(&vec![true; f.inputs.len()]);
+}
+
+/// A function of one part: its locals are its own.
+fn whole_function(f: &Function, only: &Part, header: &Header) -> TokenStream {
+    let Header { name, doc, shape_doc, outputs, zeroing } = header;
+    let inputs = input_params(f, &only.used_inputs);
+    let (declarations, body) = (&only.declarations, &only.body);
+    quote! {
+        #[doc = #doc]
+        #[doc = ""]
+        #(#[doc = #shape_doc])*
+        #[inline]
+        pub fn #name(#(#inputs,)* #(#outputs,)*) {
+            #(#declarations)*
+            #(#zeroing)*
+            #(#body)*
+        }
+    }
+}
+
+/// A function that calls its non-inlined parts in turn, sharing a work array on its stack.
+fn function_in_parts(f: &Function, parts: &[Part], header: &Header) -> TokenStream {
+    let Header { name, doc, shape_doc, outputs, zeroing } = header;
+    let all_inputs = input_params(f, &vec![true; f.inputs.len()]);
     let work_size = Literal::usize_unsuffixed(f.work_size);
     let input_names: Vec<_> = f.inputs.iter().map(|i| format_ident!("{}", i.name)).collect();
     let output_names: Vec<_> = f.outputs.iter().map(|o| format_ident!("{}", o.name)).collect();
@@ -349,8 +394,8 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
     let mut calls = Vec::new();
     for (k, part) in parts.iter().enumerate() {
         let part_name = format_ident!("{}_part{}", f.name, k);
-        let inputs = input_params(&part.used_inputs);
-        let part_outputs = output_params(&part.used_outputs);
+        let inputs = input_params(f, &part.used_inputs);
+        let part_outputs = output_params(f, &part.used_outputs);
         let work = if part.uses_work { format_ident!("work") } else { format_ident!("_work") };
         let (declarations, body) = (&part.declarations, &part.body);
         let part_doc = format!(" Part {} of [`{}`].", k + 1, f.name);
@@ -364,7 +409,7 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
         });
         calls.push(quote!(#part_name(#(#input_names,)* &mut work, #(#output_names,)*);));
     }
-    Ok(quote! {
+    quote! {
         #[doc = #doc]
         #[doc = ""]
         #(#[doc = #shape_doc])*
@@ -375,5 +420,5 @@ pub fn emit(f: &Function) -> Result<TokenStream, String> {
             #(#calls)*
         }
         #(#part_fns)*
-    })
+    }
 }
