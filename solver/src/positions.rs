@@ -237,6 +237,133 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     Ok(Solved { state, a_a, iterations: arm.iterations, refreshes: arm.refreshes })
 }
 
+/// What the arm's iteration solves for: the robot, its rows, the affine BDF
+/// state, the reference and the motor positions it holds fixed.
+struct ArmProblem<'a, R, const N: usize, const M: usize> {
+    robot: &'a R,
+    roles: &'a RowRoles<N, M>,
+    affine: &'a Affine<N, M>,
+    z: &'a SVector<f64, M>,
+    q_m: &'a SVector<f64, M>,
+}
+
+impl<R: Model<N, M>, const N: usize, const M: usize> ArmProblem<'_, R, N, M> {
+    /// The arm residual and the equations the matrix solves at `q_a`; with no
+    /// matrix in `cache`, a fresh one is evaluated and factorised (`true`).
+    fn equations(
+        &self,
+        q_a: &SVector<f64, N>,
+        trig: &Trig<N>,
+        cache: &mut NewtonCache<N, M>,
+        iterations: usize,
+    ) -> Result<(SVector<f64, N>, SVector<f64, N>, bool), SolveFailure> {
+        let (x, a_a) = self.affine.state(q_a, self.q_m);
+        let (r, output_error, fresh) = if cache.inverse.is_none() {
+            let system = self.robot.newton_system(&x, &a_a, self.affine.c_v, self.affine.c_a, self.z, trig);
+            if !all_finite(&system.r) || !all_finite(&system.newton_matrix) {
+                return Err(SolveFailure::NotFinite { iterations });
+            }
+            if !cache.refresh(self.roles, &system, self.affine.c_v) {
+                return Err(SolveFailure::Singular { iterations });
+            }
+            (system.r, system.output_error, true)
+        } else {
+            let (r, output_error) = self.robot.newton_residual(&x, &a_a, self.z, trig);
+            if !all_finite(&r) || !all_finite(&output_error) {
+                return Err(SolveFailure::NotFinite { iterations });
+            }
+            (r, output_error, false)
+        };
+        Ok((r, cache.equations(self.roles, &r, &output_error), fresh))
+    }
+}
+
+/// The Newton step for the equations `f`, at most `max_step` long.
+fn newton_step<const N: usize, const M: usize>(
+    cache: &NewtonCache<N, M>,
+    f: &SVector<f64, N>,
+    settings: &NewtonSettings,
+    iterations: usize,
+) -> Result<(SVector<f64, N>, f64), SolveFailure> {
+    let Some(inverse) = cache.inverse.as_ref() else {
+        return Err(SolveFailure::Singular { iterations });
+    };
+    let mut step = inverse * f;
+    let size = step.amax();
+    if !size.is_finite() {
+        return Err(SolveFailure::Singular { iterations });
+    }
+    if size > settings.max_step {
+        step *= settings.max_step / size;
+    }
+    Ok((step, size))
+}
+
+/// The simplified Newton iteration's memory of its steps.
+struct Steps {
+    /// The last step's size, none right after a fresh matrix.
+    previous: Option<f64>,
+    /// This iteration's matrix is fresh.
+    fresh: bool,
+    /// The last iteration's matrix was fresh.
+    after_refresh: bool,
+    /// The last step's size, whatever its matrix.
+    last_size: f64,
+}
+
+impl Steps {
+    /// Whether a step of `size` to positions of magnitude `scale` ends the
+    /// iteration; drops the kept matrix of `cache` when it converges slowly.
+    fn converged<const N: usize, const M: usize>(
+        &mut self,
+        size: f64,
+        scale: f64,
+        iterations: usize,
+        settings: &NewtonSettings,
+        cache: &mut NewtonCache<N, M>,
+    ) -> bool {
+        let tolerance = settings.tolerance * scale;
+        // a step this small needs no estimate of what is left; nor one at the
+        // rounding level of the positions, which iterating cannot shrink
+        let rounding = 8.0 * f64::EPSILON * scale;
+        let mut converged = size <= (tolerance * 1e-2).max(rounding);
+        if let Some(before) = self.previous {
+            let theta = size / before;
+            if self.after_refresh {
+                cache.fresh_contraction = theta;
+            }
+            // slow with a kept matrix: rebuild it for the next iteration,
+            // unless a fresh one would not do clearly better (in the first
+            // iterations of a step; a step that drags on gets one anyway)
+            let lenient = (4.0 * cache.fresh_contraction).min(0.5);
+            let limit = if iterations <= 5 { settings.refresh_contraction.max(lenient) } else { settings.refresh_contraction };
+            if theta >= limit && !self.fresh {
+                cache.inverse = None;
+            }
+            converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance.max(rounding);
+            // a badly conditioned robot's floor lies higher: there a fresh
+            // matrix that no longer contracts says the steps are rounding
+            converged |= self.after_refresh && theta >= 0.5 && size <= ILL_CONDITIONED_FLOOR * scale;
+        }
+        // at the rounding floor the steps jitter instead of shrinking (the
+        // residual's own rounding through the matrix, a few times that of the
+        // positions): a tolerance below the floor gets the floor, not a
+        // failure (with a kept matrix from the step before; with a fresh
+        // one, from the last step whatever its matrix)
+        let before = self.previous.unwrap_or(self.last_size);
+        converged |= size >= 0.5 * before && size <= 16.0 * rounding;
+        self.last_size = size;
+        converged
+    }
+
+    /// On to the next iteration after a step of `size`.
+    fn next(&mut self, size: f64) {
+        self.previous = Some(size);
+        self.after_refresh = self.fresh;
+        self.fresh = false;
+    }
+}
+
 /// The simplified Newton iteration on the elastic rows and outputs.
 #[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
 fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
@@ -252,14 +379,10 @@ fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
     if cache.c_v != affine.c_v {
         cache.inverse = None;
     }
-    let mut iterations = 0;
-    let mut refreshes = 0;
-    let mut previous: Option<f64> = None;
-    let mut r: SVector<f64, N>;
-    let mut fresh = false;
-    let mut after_refresh = false;
+    let problem = ArmProblem { robot, roles, affine, z, q_m };
+    let (mut iterations, mut refreshes) = (0, 0);
+    let mut steps = Steps { previous: None, fresh: false, after_refresh: false, last_size: f64::INFINITY };
     let mut last_step = SVector::<f64, N>::zeros();
-    let mut last_size = f64::INFINITY;
     let mut trig = Trig::of(&q_a);
     loop {
         if iterations == settings.max_iterations {
@@ -269,80 +392,20 @@ fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
         if settings.refresh_contraction <= 0.0 {
             cache.inverse = None;
         }
-        let (x, a_a) = affine.state(&q_a, q_m);
-        let output_error;
-        if cache.inverse.is_none() {
-            let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z, &trig);
+        let (r, f, fresh) = problem.equations(&q_a, &trig, cache, iterations)?;
+        if fresh {
             refreshes += 1;
-            if !all_finite(&system.r) || !all_finite(&system.newton_matrix) {
-                return Err(SolveFailure::NotFinite { iterations });
-            }
-            if !cache.refresh(roles, &system, affine.c_v) {
-                return Err(SolveFailure::Singular { iterations });
-            }
-            (r, output_error, fresh, previous) = (system.r, system.output_error, true, None);
-        } else {
-            (r, output_error) = robot.newton_residual(&x, &a_a, z, &trig);
-            if !all_finite(&r) || !all_finite(&output_error) {
-                return Err(SolveFailure::NotFinite { iterations });
-            }
+            (steps.fresh, steps.previous) = (true, None);
         }
-        let f = cache.equations(roles, &r, &output_error);
-        let Some(inverse) = cache.inverse.as_ref() else {
-            return Err(SolveFailure::Singular { iterations });
-        };
-        let mut step = inverse * f;
-        let size = step.amax();
-        if !size.is_finite() {
-            return Err(SolveFailure::Singular { iterations });
-        }
-        if size > settings.max_step {
-            step *= settings.max_step / size;
-        }
+        let (step, size) = newton_step(cache, &f, settings, iterations)?;
         q_a -= step;
         last_step = step;
-        let scale = q_a.amax().max(1.0);
-        let tolerance = settings.tolerance * scale;
-        // a step this small needs no estimate of what is left; nor one at the
-        // rounding level of the positions, which iterating cannot shrink
-        let rounding = 8.0 * f64::EPSILON * scale;
-        let mut converged = size <= (tolerance * 1e-2).max(rounding);
-        if let Some(before) = previous {
-            let theta = size / before;
-            if after_refresh {
-                cache.fresh_contraction = theta;
-            }
-            // slow with a kept matrix: rebuild it for the next iteration,
-            // unless a fresh one would not do clearly better (in the first
-            // iterations of a step; a step that drags on gets one anyway)
-            let lenient = (4.0 * cache.fresh_contraction).min(0.5);
-            let limit = if iterations <= 5 { settings.refresh_contraction.max(lenient) } else { settings.refresh_contraction };
-            if theta >= limit && !fresh {
-                cache.inverse = None;
-            }
-            converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance.max(rounding);
-            // a badly conditioned robot's floor lies higher: there a fresh
-            // matrix that no longer contracts says the steps are rounding
-            converged |= after_refresh && theta >= 0.5 && size <= ILL_CONDITIONED_FLOOR * scale;
-        }
-        // at the rounding floor the steps jitter instead of shrinking (the
-        // residual's own rounding through the matrix, a few times that of the
-        // positions): a tolerance below the floor gets the floor, not a
-        // failure (with a kept matrix from the step before; with a fresh
-        // one, from the last step whatever its matrix)
-        let before = previous.unwrap_or(last_size);
-        converged |= size >= 0.5 * before && size <= 16.0 * rounding;
-        last_size = size;
-        if converged && size <= settings.max_step {
-            break;
+        if steps.converged(size, q_a.amax().max(1.0), iterations, settings, cache) && size <= settings.max_step {
+            return Ok(ArmPositions { q_a, r, last_step, trig, iterations, refreshes });
         }
         trig = trig.shifted(&step, &q_a);
-        previous = Some(size);
-        after_refresh = fresh;
-        fresh = false;
+        steps.next(size);
     }
-
-    Ok(ArmPositions { q_a, r, last_step, trig, iterations, refreshes })
 }
 
 /// The actuated rows at the final arm positions, each for its motor: to
