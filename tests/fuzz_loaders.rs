@@ -1,8 +1,9 @@
 //! Property tests of the Rust loaders on malformed input (cargo-fuzz needs a
 //! nightly toolchain; these run on stable, a bounded number of cases in the
-//! test run): every robot spec and experiment file of the repository, and a
-//! reference CSV, cut, spliced, duplicated and sprinkled with YAML's and
-//! CSV's punctuation. The loaders
+//! test run): every robot spec and experiment file of the repository, a
+//! reference CSV, an `eval` states file, and a URDF with its elasticity
+//! overlay, cut, spliced, duplicated and sprinkled with YAML's, JSON's, XML's
+//! and CSV's punctuation. The loaders
 //! must answer each with a value or an error whose every problem names
 //! something, never a panic, and quickly. A failing case is kept by proptest
 //! in `proptest-regressions/` and replayed first from then on. More cases:
@@ -36,7 +37,7 @@ enum Edit {
 fn edit() -> impl Strategy<Value = Edit> {
     let piece = prop::sample::select(vec![
         "[", "]", "{", "}", ":", ": ", "- ", "&a ", "*a", "'", "\"", "#", "\n", "\t", "  ", ",", "-1e308", ".nan", "~", "!!str ", "\u{ff}", "0x", "1e999",
-        "---\n",
+        "---\n", "<", ">", "/>", "</link>", "=\"", "&amp;", "null", "true",
     ]);
     prop_oneof![
         (0.0..1.0f64, 1usize..40).prop_map(|(at, len)| Edit::Delete { at, len }),
@@ -147,5 +148,36 @@ proptest! {
             Ok(r) => prop_assert!(r.z.len() >= 2 && r.z.iter().all(|row| row.len() == 2 && row.iter().all(|v| v.is_finite()))),
             Err(e) => prop_assert!(e.starts_with(&path.display().to_string()), "{e}"),
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(512), ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_mangled_states_file_is_read_or_refused_without_panic(edits in prop::collection::vec(edit(), 1..8)) {
+        let info = &flexdae_planar5dof::INFO;
+        let state = r#"{"q_a": [0.1, 0.3, -0.2], "q_m": [0.1, 0.3], "v_a": [0.5, -0.2, 0.1], "v_m": [0.4, 0.0], "a_a": [1.0, 2.0, 3.0]}"#;
+        let text = apply(&format!("{{\"states\": [\n{state},\n{state}\n]}}\n"), &edits);
+        match flexdae::eval::parse_states(&text, "mangled.json", info) {
+            Ok(states) => prop_assert!(states.iter().all(|s| s.q_a.len() == 3 && s.q_m.len() == 2 && s.a_a.iter().all(|v| v.is_finite()))),
+            Err(e) => prop_assert!(e.lines().all(|l| l.starts_with("mangled.json: ")), "{e}"),
+        }
+    }
+
+    #[test]
+    fn a_mangled_urdf_or_overlay_is_imported_or_refused_without_panic(mangle_urdf: bool, edits in prop::collection::vec(edit(), 1..8)) {
+        let read = |p: &str| std::fs::read_to_string(repo().join(p)).unwrap();
+        let (mut urdf, mut overlay) = (read("tests/urdf/oddities.urdf"), read("tests/urdf/oddities.overlay.yaml"));
+        if mangle_urdf { urdf = apply(&urdf, &edits) } else { overlay = apply(&overlay, &edits) }
+        let started = Instant::now();
+        match flexdae_urdf::convert(&urdf, "odd.urdf", &overlay, "odd.yaml") {
+            Ok(imported) => prop_assert!(!imported.spec.bodies.is_empty() && imported.text.contains("bodies:")),
+            Err(e) => prop_assert!(
+                !e.problems.is_empty() && e.problems.iter().all(|p| p.starts_with("odd.urdf: ") || p.starts_with("odd.yaml: ")),
+                "{e}"
+            ),
+        }
+        prop_assert!(started.elapsed() < Duration::from_secs(2), "took {:?}", started.elapsed());
     }
 }

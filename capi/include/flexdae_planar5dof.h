@@ -69,12 +69,25 @@ typedef enum FlexdaeStatus {
    * (`flexdae ffw --noncausal`) instead.
    */
   FLEXDAE_NOT_MINIMUM_PHASE = 8,
+  /**
+   * The preview solver cannot be built at the first reference: the
+   * internal dynamics linearised there do not split into a stable and an
+   * unstable part at this sample time and order (the order makes a
+   * decaying internal mode grow; order 0 picks one that does not), or the
+   * outputs do not decouple.
+   */
+  FLEXDAE_NO_STABLE_INVERSION = 9,
 } FlexdaeStatus;
 
 /**
  * A feedforward (from the create function; freed by the destroy function).
  */
 typedef struct FlexdaePlanar5dof FlexdaePlanar5dof;
+
+/**
+ * A preview solver (from the preview create function; freed by the preview destroy function).
+ */
+typedef struct FlexdaePlanar5dofPreview FlexdaePlanar5dofPreview;
 
 #ifdef __cplusplus
 extern "C" {
@@ -94,7 +107,8 @@ enum FlexdaeStatus flexdae_planar5dof_parameter_name(size_t index, char *buffer,
  * A feedforward at rest at the first reference `z0` (M values; the rest
  * state on the branch of `guess`, N values), sample time `h`, BDF order
  * `order`, with `parameters` (or the spec's if NULL), into `*out`.
- * FLEXDAE_NOT_MINIMUM_PHASE: no causal feedforward exists from there.
+ * FLEXDAE_NOT_MINIMUM_PHASE: no causal feedforward exists from there
+ * (the preview solver's create function makes one that does).
  */
 enum FlexdaeStatus flexdae_planar5dof_create(const double *parameters,
                                              double h,
@@ -104,9 +118,7 @@ enum FlexdaeStatus flexdae_planar5dof_create(const double *parameters,
                                              struct FlexdaePlanar5dof **out);
 
 /**
- * Solve the next sample for the reference `z_next` (M values): torque
- * into `u`, motor position and speed references into `q_m`, `v_m` (M
- * values each, NULL to skip). No allocation; on failure nothing changes.
+ * Solve the next sample for the reference `z_next` (M values): torque into `u`, motor position and speed references into `q_m`, `v_m` (M values each, NULL to skip). No allocation; on failure nothing changes.
  */
 enum FlexdaeStatus flexdae_planar5dof_step(struct FlexdaePlanar5dof *handle,
                                            const double *z_next,
@@ -136,6 +148,61 @@ enum FlexdaeStatus flexdae_planar5dof_last_error(const struct FlexdaePlanar5dof 
  * Free a feedforward (NULL does nothing).
  */
 enum FlexdaeStatus flexdae_planar5dof_destroy(struct FlexdaePlanar5dof *handle);
+
+/**
+ * A preview solver at rest at the first reference `z0` (M values; the
+ * rest state on the branch of `guess`, N values), sample time `h`, BDF
+ * order `order` (0: 4, or 2 where 4 would make a decaying internal mode
+ * grow), `preview` samples of look-ahead (negative: chosen from the
+ * unstable internal dynamics), with `parameters` (or the spec's if
+ * NULL), into `*out`. FLEXDAE_NO_STABLE_INVERSION: the internal
+ * dynamics at `z0` do not split at this sample time and order.
+ */
+enum FlexdaeStatus flexdae_planar5dof_preview_create(const double *parameters,
+                                                     double h,
+                                                     size_t order,
+                                                     int64_t preview,
+                                                     const double *guess,
+                                                     const double *z0,
+                                                     struct FlexdaePlanar5dofPreview **out);
+
+/**
+ * The look-ahead P, in samples, into `*samples`.
+ */
+enum FlexdaeStatus flexdae_planar5dof_preview_samples(const struct FlexdaePlanar5dofPreview *handle,
+                                                      size_t *samples);
+
+/**
+ * Solve the next sample from the reference P samples after it, `z_ahead` (M values; the controller sees a fixed delay of P samples): torque into `u`, motor position and speed references into `q_m`, `v_m` (M values each, NULL to skip). No allocation; on failure nothing changes.
+ */
+enum FlexdaeStatus flexdae_planar5dof_preview_step(struct FlexdaePlanar5dofPreview *handle,
+                                                   const double *z_ahead,
+                                                   double *u,
+                                                   double *q_m,
+                                                   double *v_m);
+
+/**
+ * The last solved sample: its time, arm positions and speeds (N values
+ * each), motor positions and speeds (M values each); NULL to skip.
+ */
+enum FlexdaeStatus flexdae_planar5dof_preview_state(const struct FlexdaePlanar5dofPreview *handle,
+                                                    double *t,
+                                                    double *q_a,
+                                                    double *v_a,
+                                                    double *q_m,
+                                                    double *v_m);
+
+/**
+ * Why the last step failed, NUL-terminated, into `buffer` (`capacity` bytes).
+ */
+enum FlexdaeStatus flexdae_planar5dof_preview_last_error(const struct FlexdaePlanar5dofPreview *handle,
+                                                         char *buffer,
+                                                         size_t capacity);
+
+/**
+ * Free a preview solver (NULL does nothing).
+ */
+enum FlexdaeStatus flexdae_planar5dof_preview_destroy(struct FlexdaePlanar5dofPreview *handle);
 
 #ifdef __cplusplus
 }  // extern "C"

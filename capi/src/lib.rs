@@ -3,16 +3,25 @@
 //! exports these functions under its own names, with its sizes as
 //! constants, and cbindgen writes its header.
 //!
+//! Two solvers sit behind a handle ([`Stepper`]): the causal feedforward
+//! ([`create`]) and, for robots that are not minimum phase, the preview
+//! solver ([`preview_create`]), which takes the reference a fixed number of
+//! samples ahead. Stepping, querying, the error text and freeing are the
+//! same calls for both.
+//!
 //! Every function returns a [`FlexdaeStatus`], writes its outputs through
-//! pointers (checked for NULL), and catches panics at the boundary. Only
-//! [`create`] allocates (the handle); stepping, querying and the error text
-//! do not.
+//! pointers (checked for NULL), and catches panics at the boundary. Only the
+//! create functions allocate (the handle); stepping, querying and the error
+//! text do not.
 
 pub mod status;
 
+pub use flexdae_inversion::Preview;
+use flexdae_inversion::{PreviewError, resolved_order};
 use flexdae_model::{Model, State};
+pub use flexdae_solver::Feedforward;
 use flexdae_solver::zero_dynamics::zero_dynamics;
-use flexdae_solver::{Feedforward, Options, initial_state_at_rest};
+use flexdae_solver::{Options, StepError, initial_state_at_rest};
 use nalgebra::SVector;
 pub use status::FlexdaeStatus;
 use status::FlexdaeStatus::*;
@@ -23,10 +32,50 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 /// Bytes kept of the last error's text.
 const MESSAGE_BYTES: usize = 256;
 
-/// A feedforward behind a C handle, with the text of its last error.
-pub struct Handle<R, const N: usize, const M: usize> {
-    feedforward: Feedforward<R, N, M>,
+/// What a C handle steps once per sample.
+pub trait Stepper<const N: usize, const M: usize> {
+    /// Solve the next sample from the reference `z` (the causal
+    /// feedforward's next one, the preview solver's one its preview ahead):
+    /// its time, torque and state; on failure nothing changes.
+    fn advance(&mut self, z: &SVector<f64, M>) -> Result<(f64, SVector<f64, M>, State<N, M>), StepError>;
+}
+
+impl<R: Model<N, M>, const N: usize, const M: usize> Stepper<N, M> for Feedforward<R, N, M> {
+    fn advance(&mut self, z: &SVector<f64, M>) -> Result<(f64, SVector<f64, M>, State<N, M>), StepError> {
+        self.step(z).map(|s| (s.t, s.u, s.state))
+    }
+}
+
+impl<R: Model<N, M>, const N: usize, const M: usize> Stepper<N, M> for Preview<R, N, M> {
+    fn advance(&mut self, z: &SVector<f64, M>) -> Result<(f64, SVector<f64, M>, State<N, M>), StepError> {
+        self.step(z).map(|s| (s.t, s.u, s.state))
+    }
+}
+
+/// A solver behind a C handle, its last solved sample and the text of its last error.
+pub struct Handle<S, const N: usize, const M: usize> {
+    solver: S,
+    t: f64,
+    last: State<N, M>,
     message: Message,
+}
+
+/// The causal feedforward's handle.
+pub type CausalHandle<R, const N: usize, const M: usize> = Handle<Feedforward<R, N, M>, N, M>;
+/// The preview solver's handle.
+pub type PreviewHandle<R, const N: usize, const M: usize> = Handle<Preview<R, N, M>, N, M>;
+
+impl<S, const N: usize, const M: usize> Handle<S, N, M> {
+    /// A handle on the heap, at rest in `x0` at time 0, into `*out`.
+    ///
+    /// # Safety
+    /// `out` is writable (checked non-NULL by the caller).
+    unsafe fn publish(solver: S, x0: State<N, M>, out: *mut *mut Self) -> FlexdaeStatus {
+        let handle = Box::new(Self { solver, t: 0.0, last: x0, message: Message { bytes: [0; MESSAGE_BYTES], len: 0 } });
+        // SAFETY: the caller's contract
+        unsafe { *out = Box::into_raw(handle) };
+        FLEXDAE_OK
+    }
 }
 
 /// A fixed buffer of text that formatting fills without allocating
@@ -123,6 +172,29 @@ pub unsafe fn parameter_name<R: Model<N, M>, const N: usize, const M: usize>(ind
     })
 }
 
+/// The robot with `parameters` (the spec's if NULL) and its rest state at
+/// the reference `z0` on the branch of `guess`.
+///
+/// # Safety
+/// As [`create`].
+unsafe fn start<R: Model<N, M>, const N: usize, const M: usize>(
+    parameters: *const f64,
+    guess: *const f64,
+    z0: *const f64,
+) -> Result<(R, State<N, M>, SVector<f64, M>), FlexdaeStatus> {
+    let robot = if parameters.is_null() {
+        R::from_parameters(R::INFO.nominal_parameters)
+    } else {
+        // SAFETY: the caller's contract
+        R::from_parameters(unsafe { std::slice::from_raw_parts(parameters, R::INFO.nominal_parameters.len()) })
+    };
+    let robot = robot.map_err(|_| FLEXDAE_INVALID_PARAMETERS)?;
+    // SAFETY: the caller's contract
+    let (guess, z0) = unsafe { (read::<N>(guess)?, read::<M>(z0)?) };
+    let x0 = initial_state_at_rest(&robot, &z0, &guess).map_err(|_| FLEXDAE_NO_REST_STATE)?;
+    Ok((robot, x0, z0))
+}
+
 /// A feedforward at rest at the reference `z0` (the rest state on the
 /// branch of `guess`), sample time `h`, BDF order `order`, with the model's
 /// `parameters` (or the spec's if NULL), into `*out`; refused for a robot
@@ -137,45 +209,102 @@ pub unsafe fn create<R: Model<N, M>, const N: usize, const M: usize>(
     order: usize,
     guess: *const f64,
     z0: *const f64,
-    out: *mut *mut Handle<R, N, M>,
+    out: *mut *mut CausalHandle<R, N, M>,
 ) -> FlexdaeStatus {
     guarded(|| {
         if out.is_null() {
             return FLEXDAE_NULL_ARGUMENT;
         }
-        let robot = if parameters.is_null() {
-            R::from_parameters(R::INFO.nominal_parameters)
-        } else {
-            // SAFETY: the caller's contract
-            R::from_parameters(unsafe { std::slice::from_raw_parts(parameters, R::INFO.nominal_parameters.len()) })
-        };
-        let Ok(robot) = robot else { return FLEXDAE_INVALID_PARAMETERS };
         // SAFETY: the caller's contract
-        let (guess, z0) = match unsafe { (read::<N>(guess), read::<M>(z0)) } {
-            (Ok(g), Ok(z)) => (g, z),
-            (Err(e), _) | (_, Err(e)) => return e,
+        let (robot, x0, _) = match unsafe { start::<R, N, M>(parameters, guess, z0) } {
+            Ok(started) => started,
+            Err(status) => return status,
         };
-        let Ok(x0) = initial_state_at_rest(&robot, &z0, &guess) else { return FLEXDAE_NO_REST_STATE };
         if zero_dynamics(&robot, &x0, &SVector::zeros()).is_ok_and(|poles| poles.iter().any(|p| p.re > 0.0)) {
             return FLEXDAE_NOT_MINIMUM_PHASE;
         }
         let Ok(feedforward) = Feedforward::new(robot, h, order, x0, 0.0, Options::default()) else { return FLEXDAE_INVALID_ARGUMENT };
-        let handle = Box::new(Handle { feedforward, message: Message { bytes: [0; MESSAGE_BYTES], len: 0 } });
         // SAFETY: checked non-NULL above
-        unsafe { *out = Box::into_raw(handle) };
+        unsafe { Handle::publish(feedforward, x0, out) }
+    })
+}
+
+/// A preview solver at rest at the reference `z0` (the rest state on the
+/// branch of `guess`), sample time `h`, BDF order `order` (0: 4, or 2 where
+/// 4 would make a decaying internal mode grow), `preview` samples of
+/// look-ahead (negative: enough that the slowest unstable internal mode
+/// decays by 1e6 over them), with `parameters` (the spec's if NULL), into
+/// `*out`. Each step then takes the reference `preview` samples after the
+/// sample it solves.
+///
+/// # Safety
+/// As [`create`].
+#[allow(clippy::too_many_arguments)] // the C signature: each argument distinct
+pub unsafe fn preview_create<R: Model<N, M>, const N: usize, const M: usize>(
+    parameters: *const f64,
+    h: f64,
+    order: usize,
+    preview: i64,
+    guess: *const f64,
+    z0: *const f64,
+    out: *mut *mut PreviewHandle<R, N, M>,
+) -> FlexdaeStatus {
+    guarded(|| {
+        if out.is_null() {
+            return FLEXDAE_NULL_ARGUMENT;
+        }
+        // SAFETY: the caller's contract
+        let (robot, x0, z0) = match unsafe { start::<R, N, M>(parameters, guess, z0) } {
+            Ok(started) => started,
+            Err(status) => return status,
+        };
+        if !(h.is_finite() && h > 0.0) {
+            return FLEXDAE_INVALID_ARGUMENT;
+        }
+        let order = match order {
+            0 => match resolved_order(&robot, h, 4, &x0) {
+                Ok((order, _)) => order,
+                Err(_) => return FLEXDAE_NO_STABLE_INVERSION,
+            },
+            k => k,
+        };
+        let samples = usize::try_from(preview).ok();
+        match Preview::new(robot, h, order, x0, z0, 0.0, samples) {
+            // SAFETY: checked non-NULL above
+            Ok(solver) => unsafe { Handle::publish(solver, x0, out) },
+            Err(PreviewError::Boundary(_)) => FLEXDAE_NO_STABLE_INVERSION,
+            Err(_) => FLEXDAE_INVALID_ARGUMENT,
+        }
+    })
+}
+
+/// The preview solver's look-ahead, in samples, into `*samples`.
+///
+/// # Safety
+/// `handle` is NULL or from [`preview_create`]; `samples` is NULL or writable.
+pub unsafe fn preview_samples<R: Model<N, M>, const N: usize, const M: usize>(handle: *const PreviewHandle<R, N, M>, samples: *mut usize) -> FlexdaeStatus {
+    guarded(|| {
+        // SAFETY: the caller's contract
+        let Some(handle) = (unsafe { handle.as_ref() }) else { return FLEXDAE_NULL_ARGUMENT };
+        if samples.is_null() {
+            return FLEXDAE_NULL_ARGUMENT;
+        }
+        // SAFETY: checked non-NULL above
+        unsafe { *samples = handle.solver.preview() };
         FLEXDAE_OK
     })
 }
 
-/// Solve the next sample for the reference `z_next` (`M` values): the
-/// feedforward torque into `u`, the motor position and speed references
-/// into `q_m` and `v_m` (each `M` values, NULL to skip). On failure the
-/// feedforward is unchanged and [`last_error`] says why.
+/// Solve the next sample for the reference `z` (`M` values; for the preview
+/// solver the reference its preview after that sample): the feedforward
+/// torque into `u`, the motor position and speed references into `q_m` and
+/// `v_m` (each `M` values, NULL to skip). On failure the solver is
+/// unchanged and [`last_error`] says why.
 ///
 /// # Safety
-/// `handle` is NULL or from [`create`]; the arrays as described.
-pub unsafe fn step<R: Model<N, M>, const N: usize, const M: usize>(
-    handle: *mut Handle<R, N, M>,
+/// `handle` is NULL or from a create function; the arrays as described.
+pub unsafe fn step<S: Stepper<N, M>, const N: usize, const M: usize>(
+    handle: *mut Handle<S, N, M>,
     z_next: *const f64,
     u: *mut f64,
     q_m: *mut f64,
@@ -189,13 +318,14 @@ pub unsafe fn step<R: Model<N, M>, const N: usize, const M: usize>(
             Ok(z) => z,
             Err(e) => return e,
         };
-        match handle.feedforward.step(&z) {
-            Ok(sample) => {
+        match handle.solver.advance(&z) {
+            Ok((t, torque, state)) => {
+                (handle.t, handle.last) = (t, state);
                 // SAFETY: the caller's contract
                 unsafe {
-                    write(u, &sample.u);
-                    write(q_m, &sample.state.q_m);
-                    write(v_m, &sample.state.v_m);
+                    write(u, &torque);
+                    write(q_m, &state.q_m);
+                    write(v_m, &state.v_m);
                 }
                 FLEXDAE_OK
             }
@@ -211,9 +341,9 @@ pub unsafe fn step<R: Model<N, M>, const N: usize, const M: usize>(
 /// positions and speeds (`M` each), and its time; NULL outputs are skipped.
 ///
 /// # Safety
-/// `handle` is NULL or from [`create`]; the arrays as described.
-pub unsafe fn state<R: Model<N, M>, const N: usize, const M: usize>(
-    handle: *const Handle<R, N, M>,
+/// `handle` is NULL or from a create function; the arrays as described.
+pub unsafe fn state<S, const N: usize, const M: usize>(
+    handle: *const Handle<S, N, M>,
     t: *mut f64,
     q_a: *mut f64,
     v_a: *mut f64,
@@ -223,11 +353,11 @@ pub unsafe fn state<R: Model<N, M>, const N: usize, const M: usize>(
     guarded(|| {
         // SAFETY: the caller's contract
         let Some(handle) = (unsafe { handle.as_ref() }) else { return FLEXDAE_NULL_ARGUMENT };
-        let x: &State<N, M> = handle.feedforward.state();
+        let x = &handle.last;
         // SAFETY: the caller's contract
         unsafe {
             if !t.is_null() {
-                *t = handle.feedforward.time();
+                *t = handle.t;
             }
             write(q_a, &x.q_a);
             write(v_a, &x.v_a);
@@ -242,8 +372,8 @@ pub unsafe fn state<R: Model<N, M>, const N: usize, const M: usize>(
 /// (`capacity` bytes; truncated to fit). Empty before any failure.
 ///
 /// # Safety
-/// `handle` is NULL or from [`create`]; `buffer` is NULL or `capacity` writable bytes.
-pub unsafe fn last_error<R, const N: usize, const M: usize>(handle: *const Handle<R, N, M>, buffer: *mut c_char, capacity: usize) -> FlexdaeStatus {
+/// `handle` is NULL or from a create function; `buffer` is NULL or `capacity` writable bytes.
+pub unsafe fn last_error<S, const N: usize, const M: usize>(handle: *const Handle<S, N, M>, buffer: *mut c_char, capacity: usize) -> FlexdaeStatus {
     guarded(|| {
         // SAFETY: the caller's contract
         let Some(handle) = (unsafe { handle.as_ref() }) else { return FLEXDAE_NULL_ARGUMENT };
@@ -262,11 +392,11 @@ pub unsafe fn last_error<R, const N: usize, const M: usize>(handle: *const Handl
     })
 }
 
-/// Free a handle from [`create`] (NULL is allowed and does nothing).
+/// Free a handle from a create function (NULL is allowed and does nothing).
 ///
 /// # Safety
-/// `handle` is NULL or from [`create`], and not used after.
-pub unsafe fn destroy<R, const N: usize, const M: usize>(handle: *mut Handle<R, N, M>) -> FlexdaeStatus {
+/// `handle` is NULL or from a create function, and not used after.
+pub unsafe fn destroy<S, const N: usize, const M: usize>(handle: *mut Handle<S, N, M>) -> FlexdaeStatus {
     guarded(|| {
         if !handle.is_null() {
             // SAFETY: from Box::into_raw in create, freed once

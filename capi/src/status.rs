@@ -29,4 +29,10 @@ pub enum FlexdaeStatus {
     /// steps would diverge. Its torques come from the stable inversion
     /// (`flexdae ffw --noncausal`) instead.
     FLEXDAE_NOT_MINIMUM_PHASE = 8,
+    /// The preview solver cannot be built at the first reference: the
+    /// internal dynamics linearised there do not split into a stable and an
+    /// unstable part at this sample time and order (the order makes a
+    /// decaying internal mode grow; order 0 picks one that does not), or the
+    /// outputs do not decouple.
+    FLEXDAE_NO_STABLE_INVERSION = 9,
 }

@@ -1,9 +1,11 @@
 //! The C and C++ examples, compiled with gcc and g++ against the paper
 //! robot's static C library (written and built as `make c-lib` does), drive
-//! the feedforward over the benchmark circle: their torques equal the Rust
-//! solver's bit for bit, and a malloc-counting shim sees no allocation while
-//! they step (and at least one when the feedforward is created).
+//! the feedforward (and the C preview example the preview solver) over the
+//! benchmark circle: their torques equal the Rust solvers' bit for bit, and a
+//! malloc-counting shim sees no allocation while they step (and at least one
+//! when the solver is created).
 
+use flexdae_inversion::Preview;
 use flexdae_planar5dof::Planar5dof;
 use flexdae_sim::scenario::scenario;
 use flexdae_solver::{Feedforward, Options, initial_state_at_rest};
@@ -46,6 +48,15 @@ fn reference_and_torques(dir: &Path) -> (PathBuf, Vec<SVector<f64, 2>>) {
     (path, z[1..].iter().map(|zk| feedforward.step(zk).unwrap().u).collect())
 }
 
+/// The Rust preview solver's torques on `z` with `preview` samples of look-ahead,
+/// stepped with the newest sample of the path as the C example does.
+fn preview_torques(z: &[SVector<f64, 2>], preview: usize) -> Vec<SVector<f64, 2>> {
+    let robot = Planar5dof::nominal();
+    let x0 = initial_state_at_rest(&robot, &z[0], &SVector::from([0.0, 0.3, 0.0])).unwrap();
+    let mut solver = Preview::new(robot, H, ORDER, x0, z[0], 0.0, Some(preview)).unwrap();
+    (1..z.len() + preview).map(|k| solver.step(&z[k.min(z.len() - 1)]).unwrap().u).collect()
+}
+
 /// The torques a program printed, one `t,u1,u2` row a sample.
 fn torques(printed: &str) -> Vec<[u64; 2]> {
     printed
@@ -64,7 +75,8 @@ fn the_c_and_cpp_controllers_step_like_the_rust_solver_without_allocating() {
     let dir = scratch.path();
     let library = static_library(dir);
     let (reference, expected) = reference_and_torques(dir);
-    let expected: Vec<[u64; 2]> = expected.iter().map(|u| [u[0].to_bits(), u[1].to_bits()]).collect();
+    let bits = |u: &[SVector<f64, 2>]| -> Vec<[u64; 2]> { u.iter().map(|u| [u[0].to_bits(), u[1].to_bits()]).collect() };
+    let expected = bits(&expected);
     let examples = repo().join("capi/examples");
     let include = dir.join("include");
     let system = ["-lpthread", "-ldl", "-lm"];
@@ -93,7 +105,26 @@ fn the_c_and_cpp_controllers_step_like_the_rust_solver_without_allocating() {
     let c_output = run(Command::new(&c_program).args(args));
     assert_eq!(torques(&c_output), expected, "the C controller's torques differ from the Rust solver's");
     assert_eq!(torques(&run(Command::new(&cpp_program).args(args))), expected, "the C++ controller's torques differ from the Rust solver's");
-    let count = |what: &str| -> i64 { c_output.lines().find_map(|l| l.strip_prefix(what)).and_then(|rest| rest.rsplit(' ').next()).unwrap().parse().unwrap() };
-    assert!(count("allocations during create") >= 1, "the shim counts nothing: {c_output}");
-    assert_eq!(count("allocations during 600 steps"), 0, "{c_output}");
+    let count = |output: &str, what: &str| -> i64 {
+        output.lines().find_map(|l| l.strip_prefix(what)).and_then(|rest| rest.rsplit(' ').next()).unwrap().parse().unwrap()
+    };
+    assert!(count(&c_output, "allocations during create") >= 1, "the shim counts nothing: {c_output}");
+    assert_eq!(count(&c_output, "allocations during 600 steps"), 0, "{c_output}");
+
+    let preview_program = dir.join("preview_controller");
+    run(Command::new("gcc")
+        .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(&include)
+        .arg(examples.join("preview_controller.c"))
+        .arg(examples.join("count_allocations.c"))
+        .arg(&library)
+        .arg(wrap)
+        .args(system)
+        .arg("-o")
+        .arg(&preview_program));
+    const PREVIEW: usize = 40;
+    let preview_output = run(Command::new(&preview_program).args([args[0], args[1], args[2], &PREVIEW.to_string()]));
+    let z = scenario(&Planar5dof::nominal(), H, 600).unwrap().z;
+    assert_eq!(torques(&preview_output), bits(&preview_torques(&z, PREVIEW)), "the C preview controller's torques differ from the Rust solver's");
+    assert_eq!(count(&preview_output, &format!("allocations during {} steps", 600 + PREVIEW)), 0, "{preview_output}");
 }

@@ -9,14 +9,19 @@ use serde_json::{Value, json};
 use std::path::Path;
 
 /// One input state, as read (lengths are checked against the robot).
-#[derive(Deserialize)]
+#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct StateInput {
-    q_a: Vec<f64>,
-    q_m: Vec<f64>,
-    v_a: Vec<f64>,
-    v_m: Vec<f64>,
-    a_a: Vec<f64>,
+pub struct StateInput {
+    /// Arm positions.
+    pub q_a: Vec<f64>,
+    /// Motor positions.
+    pub q_m: Vec<f64>,
+    /// Arm speeds.
+    pub v_a: Vec<f64>,
+    /// Motor speeds.
+    pub v_m: Vec<f64>,
+    /// Arm accelerations.
+    pub a_a: Vec<f64>,
 }
 
 #[derive(Deserialize)]
@@ -98,14 +103,21 @@ fn all_finite(v: &Value) -> bool {
     }
 }
 
+/// The states of an `eval` states file's text, checked against the robot
+/// `info` (lengths, finite numbers); `source` names the file in messages.
+pub fn parse_states(text: &str, source: &str, info: &RobotInfo) -> Result<Vec<StateInput>, String> {
+    let file: StatesFile = serde_json::from_str(text).map_err(|e| format!("{source}: {e}"))?;
+    check_states(&file, info, source)?;
+    Ok(file.states)
+}
+
 /// Run `flexdae eval`; the JSON text on success, the error lines otherwise.
 pub fn run(spec_path: &Path, states_path: &Path) -> Result<String, String> {
     let robot = resolve(spec_path)?;
     let source = states_path.display().to_string();
     let text = std::fs::read_to_string(states_path).map_err(|e| format!("{source}: cannot read file: {e}"))?;
-    let file: StatesFile = serde_json::from_str(&text).map_err(|e| format!("{source}: {e}"))?;
-    check_states(&file, robot.info, &source)?;
-    let results = flexdae_robots::visit(robot.info.name, &robot.parameters, Evaluate { states: &file.states })
+    let states = parse_states(&text, &source, robot.info)?;
+    let results = flexdae_robots::visit(robot.info.name, &robot.parameters, Evaluate { states: &states })
         .ok_or_else(|| format!("robot {} is listed but cannot be built", robot.info.name))?
         .map_err(|e| format!("{}: {e}", spec_path.display()))??;
     let output = json!({ "robot": robot.spec.name, "results": results });

@@ -44,7 +44,27 @@ impl<'a> Tree<'a> {
             }
             children.entry(joint.parent.as_str()).or_default().push(joint);
         }
-        Self { links, parent, children }
+        let tree = Self { links, parent, children };
+        if let Some(joint) = tree.in_a_loop() {
+            problems.push(format!("{}: the joints above its child link {} run in a loop (a URDF is a tree)", joint.at(), joint.child));
+        }
+        tree
+    }
+
+    /// A joint whose ancestors lead back to it, if any.
+    fn in_a_loop(&self) -> Option<&'a Joint> {
+        let mut names: Vec<&str> = self.parent.keys().copied().collect();
+        names.sort_unstable();
+        names.into_iter().find_map(|start| {
+            let mut link = start;
+            for _ in 0..=self.parent.len() {
+                match self.parent.get(link) {
+                    Some(joint) => link = joint.parent.as_str(),
+                    None => return None,
+                }
+            }
+            self.parent.get(start).copied()
+        })
     }
 
     /// The links without a parent joint.

@@ -40,27 +40,43 @@ pub fn crate_files(entry: &Entry, repo: &Path) -> Result<Vec<(&'static str, Stri
     Ok(vec![("Cargo.toml", cargo), ("src/lib.rs", prettyplease::unparse(&file))])
 }
 
-/// `src/lib.rs`: the sizes, the opaque handle and one wrapper per function.
+/// The robot's names in the library: its type, sizes and C function names.
+struct Names<'a> {
+    entry: &'a Entry,
+    robot: proc_macro2::Ident,
+    n: proc_macro2::Literal,
+    m: proc_macro2::Literal,
+}
+
+impl Names<'_> {
+    /// `flexdae_<robot>_<what>`.
+    fn function(&self, what: &str) -> proc_macro2::Ident {
+        format_ident!("flexdae_{}_{}", self.entry.name, what)
+    }
+}
+
+/// `src/lib.rs`: the sizes, the opaque handles and one wrapper per function.
 fn lib_rs(entry: &Entry) -> TokenStream {
     let literal = proc_macro2::Literal::usize_unsuffixed;
-    let (n, m, p) = (literal(entry.dofs), literal(entry.motors), literal(entry.parameters));
+    let names = Names { entry, robot: format_ident!("{}", entry.type_name), n: literal(entry.dofs), m: literal(entry.motors) };
     let upper = entry.name.to_uppercase();
     let (n_name, m_name, p_name) = (format_ident!("FLEXDAE_{}_N", upper), format_ident!("FLEXDAE_{}_M", upper), format_ident!("FLEXDAE_{}_PARAMETERS", upper));
     let crate_name = format_ident!("{}", entry.package.replace('-', "_"));
-    let robot = format_ident!("{}", entry.type_name);
-    let handle = format_ident!("Flexdae{}", entry.type_name);
-    let f = |what: &str| format_ident!("flexdae_{}_{}", entry.name, what);
-    let (nominal, name, create, step, state, last_error, destroy) =
-        (f("nominal_parameters"), f("parameter_name"), f("create"), f("step"), f("state"), f("last_error"), f("destroy"));
-    let header_doc = format!(" The C library of the flexdae robot `{}`: its feedforward, created at rest, stepped once per sample.", entry.name);
+    let Names { robot, n, m, .. } = &names;
+    let p = literal(entry.parameters);
+    let header_doc = format!(
+        " The C library of the flexdae robot `{}`: its feedforward, created at rest, stepped once per sample; and its preview solver, for a robot that is not minimum phase.",
+        entry.name
+    );
     let sizes =
         [format!(" Arm DOFs of `{}`.", entry.name), format!(" Motors and outputs of `{}`.", entry.name), format!(" Model parameters of `{}`.", entry.name)];
     let (n_doc, m_doc, p_doc) = (&sizes[0], &sizes[1], &sizes[2]);
+    let (parameters, causal, preview) = (parameter_functions(&names), causal_functions(&names), preview_functions(&names));
     quote! {
         #![doc = #header_doc]
         #![allow(clippy::missing_safety_doc)]
 
-        use flexdae_capi::{FlexdaeStatus, Handle};
+        use flexdae_capi::{CausalHandle, Feedforward, FlexdaeStatus, Preview, PreviewHandle};
         use #crate_name::#robot;
 
         #[doc = #n_doc]
@@ -70,13 +86,20 @@ fn lib_rs(entry: &Entry) -> TokenStream {
         #[doc = #p_doc]
         pub const #p_name: usize = #p;
 
-        type Inner = Handle<#robot, #n, #m>;
+        type Causal = Feedforward<#robot, #n, #m>;
+        type Ahead = Preview<#robot, #n, #m>;
 
-        /// A feedforward (from the create function; freed by the destroy function).
-        pub struct #handle {
-            _opaque: [u8; 0],
-        }
+        #parameters
+        #causal
+        #preview
+    }
+}
 
+/// The spec's parameter values and names.
+fn parameter_functions(names: &Names) -> TokenStream {
+    let Names { robot, n, m, .. } = names;
+    let (nominal, name) = (names.function("nominal_parameters"), names.function("parameter_name"));
+    quote! {
         /// The spec's parameter values into `out` (`capacity` values of room).
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn #nominal(out: *mut f64, capacity: usize) -> FlexdaeStatus {
@@ -88,42 +111,132 @@ fn lib_rs(entry: &Entry) -> TokenStream {
         pub unsafe extern "C" fn #name(index: usize, buffer: *mut std::ffi::c_char, capacity: usize) -> FlexdaeStatus {
             unsafe { flexdae_capi::parameter_name::<#robot, #n, #m>(index, buffer, capacity) }
         }
+    }
+}
 
-        /// A feedforward at rest at the first reference `z0` (M values; the rest
-        /// state on the branch of `guess`, N values), sample time `h`, BDF order
-        /// `order`, with `parameters` (or the spec's if NULL), into `*out`.
-        /// FLEXDAE_NOT_MINIMUM_PHASE: no causal feedforward exists from there.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn #create(parameters: *const f64, h: f64, order: usize, guess: *const f64, z0: *const f64, out: *mut *mut #handle) -> FlexdaeStatus {
-            unsafe { flexdae_capi::create::<#robot, #n, #m>(parameters, h, order, guess, z0, out.cast::<*mut Inner>()) }
-        }
+/// One solver's life cycle after its creation: step, state, last error and
+/// destroy, under `flexdae_<robot>_<prefix>...`, for the opaque `handle` over
+/// the capi handle `inner` of the solver type `solver`.
+struct Solver<'a> {
+    prefix: &'a str,
+    handle: proc_macro2::Ident,
+    solver: TokenStream,
+    inner: TokenStream,
+    /// The step's reference argument, and its doc.
+    reference: proc_macro2::Ident,
+    step_doc: &'a str,
+    what: &'a str,
+}
 
-        /// Solve the next sample for the reference `z_next` (M values): torque
-        /// into `u`, motor position and speed references into `q_m`, `v_m` (M
-        /// values each, NULL to skip). No allocation; on failure nothing changes.
+fn stepping_functions(names: &Names, s: &Solver) -> TokenStream {
+    let Names { n, m, .. } = names;
+    let f = |what: &str| names.function(&format!("{}{what}", s.prefix));
+    let (step, state, last_error, destroy) = (f("step"), f("state"), f("last_error"), f("destroy"));
+    let Solver { handle, solver, inner, reference, step_doc, .. } = s;
+    let destroy_doc = format!(" Free a {} (NULL does nothing).", s.what);
+    quote! {
+        #[doc = #step_doc]
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn #step(handle: *mut #handle, z_next: *const f64, u: *mut f64, q_m: *mut f64, v_m: *mut f64) -> FlexdaeStatus {
-            unsafe { flexdae_capi::step::<#robot, #n, #m>(handle.cast::<Inner>(), z_next, u, q_m, v_m) }
+        pub unsafe extern "C" fn #step(handle: *mut #handle, #reference: *const f64, u: *mut f64, q_m: *mut f64, v_m: *mut f64) -> FlexdaeStatus {
+            unsafe { flexdae_capi::step::<#solver, #n, #m>(handle.cast::<#inner>(), #reference, u, q_m, v_m) }
         }
 
         /// The last solved sample: its time, arm positions and speeds (N values
         /// each), motor positions and speeds (M values each); NULL to skip.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn #state(handle: *const #handle, t: *mut f64, q_a: *mut f64, v_a: *mut f64, q_m: *mut f64, v_m: *mut f64) -> FlexdaeStatus {
-            unsafe { flexdae_capi::state::<#robot, #n, #m>(handle.cast::<Inner>(), t, q_a, v_a, q_m, v_m) }
+            unsafe { flexdae_capi::state::<#solver, #n, #m>(handle.cast::<#inner>(), t, q_a, v_a, q_m, v_m) }
         }
 
         /// Why the last step failed, NUL-terminated, into `buffer` (`capacity` bytes).
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn #last_error(handle: *const #handle, buffer: *mut std::ffi::c_char, capacity: usize) -> FlexdaeStatus {
-            unsafe { flexdae_capi::last_error::<#robot, #n, #m>(handle.cast::<Inner>(), buffer, capacity) }
+            unsafe { flexdae_capi::last_error::<#solver, #n, #m>(handle.cast::<#inner>(), buffer, capacity) }
         }
 
-        /// Free a feedforward (NULL does nothing).
+        #[doc = #destroy_doc]
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn #destroy(handle: *mut #handle) -> FlexdaeStatus {
-            unsafe { flexdae_capi::destroy::<#robot, #n, #m>(handle.cast::<Inner>()) }
+            unsafe { flexdae_capi::destroy::<#solver, #n, #m>(handle.cast::<#inner>()) }
         }
+    }
+}
+
+/// The causal feedforward's life cycle.
+fn causal_functions(names: &Names) -> TokenStream {
+    let Names { robot, n, m, .. } = names;
+    let handle = format_ident!("Flexdae{}", names.entry.type_name);
+    let create = names.function("create");
+    let solver = Solver {
+        prefix: "",
+        handle: handle.clone(),
+        solver: quote!(Causal),
+        inner: quote!(CausalHandle<#robot, #n, #m>),
+        reference: format_ident!("z_next"),
+        step_doc: " Solve the next sample for the reference `z_next` (M values): torque into `u`, motor position and speed references into `q_m`, `v_m` (M values each, NULL to skip). No allocation; on failure nothing changes.",
+        what: "feedforward",
+    };
+    let stepping = stepping_functions(names, &solver);
+    quote! {
+        /// A feedforward (from the create function; freed by the destroy function).
+        pub struct #handle {
+            _opaque: [u8; 0],
+        }
+
+        /// A feedforward at rest at the first reference `z0` (M values; the rest
+        /// state on the branch of `guess`, N values), sample time `h`, BDF order
+        /// `order`, with `parameters` (or the spec's if NULL), into `*out`.
+        /// FLEXDAE_NOT_MINIMUM_PHASE: no causal feedforward exists from there
+        /// (the preview solver's create function makes one that does).
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn #create(parameters: *const f64, h: f64, order: usize, guess: *const f64, z0: *const f64, out: *mut *mut #handle) -> FlexdaeStatus {
+            unsafe { flexdae_capi::create::<#robot, #n, #m>(parameters, h, order, guess, z0, out.cast::<*mut CausalHandle<#robot, #n, #m>>()) }
+        }
+
+        #stepping
+    }
+}
+
+/// The preview solver's life cycle.
+fn preview_functions(names: &Names) -> TokenStream {
+    let Names { robot, n, m, .. } = names;
+    let handle = format_ident!("Flexdae{}Preview", names.entry.type_name);
+    let (create, samples) = (names.function("preview_create"), names.function("preview_samples"));
+    let solver = Solver {
+        prefix: "preview_",
+        handle: handle.clone(),
+        solver: quote!(Ahead),
+        inner: quote!(PreviewHandle<#robot, #n, #m>),
+        reference: format_ident!("z_ahead"),
+        step_doc: " Solve the next sample from the reference P samples after it, `z_ahead` (M values; the controller sees a fixed delay of P samples): torque into `u`, motor position and speed references into `q_m`, `v_m` (M values each, NULL to skip). No allocation; on failure nothing changes.",
+        what: "preview solver",
+    };
+    let stepping = stepping_functions(names, &solver);
+    quote! {
+        /// A preview solver (from the preview create function; freed by the preview destroy function).
+        pub struct #handle {
+            _opaque: [u8; 0],
+        }
+
+        /// A preview solver at rest at the first reference `z0` (M values; the
+        /// rest state on the branch of `guess`, N values), sample time `h`, BDF
+        /// order `order` (0: 4, or 2 where 4 would make a decaying internal mode
+        /// grow), `preview` samples of look-ahead (negative: chosen from the
+        /// unstable internal dynamics), with `parameters` (or the spec's if
+        /// NULL), into `*out`. FLEXDAE_NO_STABLE_INVERSION: the internal
+        /// dynamics at `z0` do not split at this sample time and order.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn #create(parameters: *const f64, h: f64, order: usize, preview: i64, guess: *const f64, z0: *const f64, out: *mut *mut #handle) -> FlexdaeStatus {
+            unsafe { flexdae_capi::preview_create::<#robot, #n, #m>(parameters, h, order, preview, guess, z0, out.cast::<*mut PreviewHandle<#robot, #n, #m>>()) }
+        }
+
+        /// The look-ahead P, in samples, into `*samples`.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn #samples(handle: *const #handle, samples: *mut usize) -> FlexdaeStatus {
+            unsafe { flexdae_capi::preview_samples::<#robot, #n, #m>(handle.cast::<PreviewHandle<#robot, #n, #m>>(), samples) }
+        }
+
+        #stepping
     }
 }
 
