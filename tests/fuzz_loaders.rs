@@ -9,6 +9,7 @@
 //! in `proptest-regressions/` and replayed first from then on. More cases:
 //! `PROPTEST_CASES=100000 cargo test -p flexdae-tests --test fuzz_loaders`.
 
+use flexdae_sim::error::SimError;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -125,7 +126,8 @@ proptest! {
         std::fs::remove_file(&path).unwrap();
         for result in [paper, industrial] {
             if let Err(e) = result {
-                prop_assert!(e.starts_with(&path.display().to_string()), "{e}");
+                // an experiment file's problem is the file's, and names it
+                prop_assert!(matches!(&e, SimError::Input { file, .. } if *file == path.display().to_string()), "{e}");
             }
         }
         prop_assert!(started.elapsed() < Duration::from_secs(2), "took {:?}", started.elapsed());
@@ -146,7 +148,7 @@ proptest! {
         std::fs::remove_file(&path).unwrap();
         match result {
             Ok(r) => prop_assert!(r.z.len() >= 2 && r.z.iter().all(|row| row.len() == 2 && row.iter().all(|v| v.is_finite()))),
-            Err(e) => prop_assert!(e.starts_with(&path.display().to_string()), "{e}"),
+            Err(e) => prop_assert!(matches!(&e, SimError::Input { file, .. } if *file == path.display().to_string()), "{e}"),
         }
     }
 }

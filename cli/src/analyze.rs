@@ -110,7 +110,7 @@ fn bode_plots<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, model: 
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let axes = ("log10 frequency [Hz]", "acceleration per torque");
     report::plot(&out.join("bode_motor.svg"), &format!("{}: motor acceleration / torque", R::INFO.name), axes, &motor, true, false)?;
-    report::plot(&out.join("bode_tool.svg"), &format!("{}: tool acceleration / torque", R::INFO.name), axes, &tool, true, false)
+    Ok(report::plot(&out.join("bode_tool.svg"), &format!("{}: tool acceleration / torque", R::INFO.name), axes, &tool, true, false)?)
 }
 
 /// Run `flexdae analyze`.

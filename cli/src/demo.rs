@@ -227,14 +227,14 @@ fn cartesian_figure<R: Model<N, M>, const N: usize, const M: usize>(
             series.push(Series { name: m.into(), points: o.trace.iter().map(|row| (row.tool[a] * 1e3, row.tool[b] * 1e3)).collect() });
         }
     }
-    report::plot(
+    Ok(report::plot(
         &out.join("fig9_cartesian_path.svg"),
         &format!("Cartesian path, nominal plant, h = {} ms", h0 * 1e3),
         (&format!("{} [mm]", axis(a)), &format!("{} [mm]", axis(b))),
         &series,
         false,
         true,
-    )
+    )?)
 }
 
 /// Run `flexdae demo`; the summary and table on success.

@@ -1,6 +1,7 @@
 //! The paper's Section IX experiment, described by a YAML file
 //! (`experiments/paper.yaml`): every method x tool-mass error x sample time.
 
+use crate::error::SimError;
 use crate::hold::Hold;
 use crate::path::{CirclePath, OutputMap};
 use crate::pid::PidGains;
@@ -127,20 +128,21 @@ pub const MAX_EXPERIMENT_BYTES: u64 = 1 << 20;
 
 /// The text of an experiment file, refused unread above [`MAX_EXPERIMENT_BYTES`];
 /// the error names the file.
-pub fn read_experiment(path: &Path) -> Result<String, String> {
-    let size = std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?.len();
+pub fn read_experiment(path: &Path) -> Result<String, SimError> {
+    let file = path.display().to_string();
+    let size = std::fs::metadata(path).map_err(|e| SimError::input(&file, e))?.len();
     if size > MAX_EXPERIMENT_BYTES {
-        return Err(format!("{}: {size} bytes; an experiment file is a few kB, and more than {MAX_EXPERIMENT_BYTES} is refused unread", path.display()));
+        return Err(SimError::input(&file, format!("{size} bytes; an experiment file is a few kB, and more than {MAX_EXPERIMENT_BYTES} is refused unread")));
     }
-    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+    std::fs::read_to_string(path).map_err(|e| SimError::input(&file, e))
 }
 
 impl Experiment {
     /// Read an experiment file; the error names the file and the field.
-    pub fn load(path: &Path) -> Result<Self, String> {
+    pub fn load(path: &Path) -> Result<Self, SimError> {
         let text = read_experiment(path)?;
-        let experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        experiment.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        let experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| SimError::input(path.display(), e))?;
+        experiment.check().map_err(|e| SimError::input(path.display(), e))?;
         Ok(experiment)
     }
 
@@ -180,14 +182,15 @@ impl Experiment {
     /// The start configuration guess, the circle through its tool point and
     /// the output map: what every run of the experiment starts from. The error
     /// names the field whose length does not fit the robot.
-    pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(&self, robot: &R) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
+    pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(&self, robot: &R) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), SimError> {
         circle_from_start(robot, &self.initial_configuration, &self.path, self.profile()?)
     }
 
     /// The path angle profile.
-    pub fn profile(&self) -> Result<SnapProfile, String> {
+    pub fn profile(&self) -> Result<SnapProfile, SimError> {
         let p = &self.path;
-        SnapProfile::new(2.0 * std::f64::consts::PI * p.turns, p.speed / p.radius, p.acceleration / p.radius, p.ramp_time).map_err(|e| format!("path: {e}"))
+        SnapProfile::new(2.0 * std::f64::consts::PI * p.turns, p.speed / p.radius, p.acceleration / p.radius, p.ramp_time)
+            .map_err(|e| SimError::setup(format!("path: {e}")))
     }
 }
 
@@ -199,9 +202,9 @@ pub fn circle_from_start<R: Model<N, M>, const N: usize, const M: usize>(
     initial_configuration: &[f64],
     path: &PathSpec,
     angle: impl crate::profile::Motion + Send + Sync + 'static,
-) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
+) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), SimError> {
     if initial_configuration.len() != N {
-        return Err(format!("initial_configuration: {} values for a robot with {N} arm DOFs", initial_configuration.len()));
+        return Err(SimError::setup(format!("initial_configuration: {} values for a robot with {N} arm DOFs", initial_configuration.len())));
     }
     let guess = SVector::<f64, N>::from_column_slice(initial_configuration);
     let (toward, heading) = (Vector3::from(path.toward_centre), Vector3::from(path.heading));
@@ -271,13 +274,13 @@ pub fn run_all<R, J, const N: usize, const M: usize, const NJ: usize, const MJ: 
     experiment: &Experiment,
     models: &Models<R, J>,
     mut progress: impl FnMut(&CaseResult, usize, usize),
-) -> Result<(CirclePath, Vec<CaseResult>), String>
+) -> Result<(CirclePath, Vec<CaseResult>), SimError>
 where
     R: Model<N, M> + Clone,
     J: Model<NJ, MJ> + Clone,
 {
     if MJ != M || NJ != M {
-        return Err(format!("the flexible-joint model must have {M} DOFs and motors, like the robot's motors (has {NJ} and {MJ})"));
+        return Err(SimError::setup(format!("the flexible-joint model must have {M} DOFs and motors, like the robot's motors (has {NJ} and {MJ})")));
     }
     let (guess, path, map) = experiment.setup(&models.robot)?;
     // the flexible-joint model's DOFs are the robot's actuated ones
@@ -286,7 +289,7 @@ where
     let motion_end = path.duration();
     let mass_index = R::INFO
         .parameter_index(&experiment.tool_mass_parameter)
-        .ok_or_else(|| format!("tool_mass_parameter: the robot has no parameter {}", experiment.tool_mass_parameter))?;
+        .ok_or_else(|| SimError::setup(format!("tool_mass_parameter: the robot has no parameter {}", experiment.tool_mass_parameter)))?;
     let gains = pid_gains(experiment, &models.robot);
 
     let methods = [Method::Dae(1), Method::Dae(experiment.best_order), Method::FlexibleJoint, Method::PidOnly];
@@ -341,10 +344,10 @@ pub fn pid_gains<R: Model<N, M>, const N: usize, const M: usize>(experiment: &Ex
 }
 
 /// The model with its tool mass (the parameter at `mass_index`) `delta` kg off.
-pub fn with_tool_mass_delta<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, mass_index: usize, delta: f64) -> Result<R, String> {
+pub fn with_tool_mass_delta<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, mass_index: usize, delta: f64) -> Result<R, SimError> {
     let mut params = robot.parameters().to_vec();
     params[mass_index] += delta;
-    R::from_parameters(&params).map_err(|e| e.to_string())
+    R::from_parameters(&params).map_err(SimError::setup)
 }
 
 /// What names a closed-loop case.
@@ -372,10 +375,10 @@ pub fn run_case<P: Model<N, M>, const N: usize, const M: usize>(
     refs: &References<M>,
     plant: P,
     case: Case,
-) -> Result<CaseResult, String> {
+) -> Result<CaseResult, SimError> {
     let (h, delta) = (case.h, case.tool_mass_delta_kg);
     let setup = LoopSetup { h, pid: Some(gains), motion_end: path.duration(), points: experiment.points_per_sample, accuracy: Accuracy::default(), start: 0.0 };
-    let outcome = closed_loop(plant, guess, path, map, refs, &setup).map_err(|e| format!("{} h={h} tool {delta:+} kg: {e}", case.method))?;
+    let outcome = closed_loop(plant, guess, path, map, refs, &setup).map_err(|e| SimError::solver(format!("{} h={h} tool {delta:+} kg: {e}", case.method)))?;
     Ok(CaseResult {
         method: case.method,
         h,
@@ -414,7 +417,7 @@ pub fn convergence_study<R: Model<N, M> + Clone, const N: usize, const M: usize>
     robot: &R,
     h: f64,
     orders: &[usize],
-) -> Result<Vec<ConvergenceRow>, String> {
+) -> Result<Vec<ConvergenceRow>, SimError> {
     let (guess, path, map) = experiment.setup(robot)?;
     let motion_end = path.duration();
     let steps = [h, h / 2.0, h / 4.0];

@@ -18,6 +18,7 @@
 //! weights (`(g_{n-1} + 10 g_n + g_{n+1}) / 12`, exact to cubic terms): a
 //! stiff gearbox's torque changes much within a sample.
 
+use crate::error::SimError;
 use flexdae_model::{Model, State};
 use flexdae_solver::RowRoles;
 use flexdae_solver::linalg::Lu;
@@ -371,7 +372,7 @@ fn sensitivities(
 /// `torque_noise` times each motor's peak torque on the torques, and the
 /// motor positions rounded to the encoder's `resolution` (rad), from the
 /// random generator seeded with `seed`.
-pub fn measured<const M: usize>(data: &MotorData<M>, torque_noise: f64, resolution: f64, seed: u64) -> Result<MotorData<M>, String> {
+pub fn measured<const M: usize>(data: &MotorData<M>, torque_noise: f64, resolution: f64, seed: u64) -> Result<MotorData<M>, SimError> {
     use rand::SeedableRng;
     use rand_distr::Distribution;
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -379,7 +380,7 @@ pub fn measured<const M: usize>(data: &MotorData<M>, torque_noise: f64, resoluti
     let normal = rand_distr::StandardNormal;
     let u = data.u.iter().map(|u| SVector::from_fn(|j, _| u[j] + torque_noise * peaks[j] * Distribution::<f64>::sample(&normal, &mut rng))).collect();
     if !(resolution.is_finite() && resolution > 0.0) {
-        return Err(format!("the encoder resolution must be > 0 (got {resolution})"));
+        return Err(SimError::setup(format!("the encoder resolution must be > 0 (got {resolution})")));
     }
     let q_m = data.q_m.iter().map(|q| q.map(|v| (v / resolution).round() * resolution)).collect();
     Ok(MotorData { h: data.h, u, q_m, v_m: data.v_m.clone() })
@@ -396,12 +397,12 @@ pub fn excitation_run<R: Model<N, M>, const N: usize, const M: usize>(
     (amplitude, frequencies, duration): (f64, &[f64], f64),
     h: f64,
     gains: &[crate::pid::PidGains; M],
-) -> Result<MotorData<M>, String> {
+) -> Result<MotorData<M>, SimError> {
     if frequencies.len() != M {
-        return Err(format!("need a frequency for each of the {M} motors (got {})", frequencies.len()));
+        return Err(SimError::setup(format!("need a frequency for each of the {M} motors (got {})", frequencies.len())));
     }
-    let roles = RowRoles::of::<R>().ok_or("the model's motors do not name its DOFs")?;
-    let q_a = rest_positions(&plant, &roles, q_m0).ok_or("no rest state at the start of the excitation")?;
+    let roles = RowRoles::of::<R>().ok_or_else(|| SimError::setup("the model's motors do not name its DOFs"))?;
+    let q_a = rest_positions(&plant, &roles, q_m0).ok_or_else(|| SimError::solver("no rest state at the start of the excitation"))?;
     let x0 = State { q_a, q_m: *q_m0, v_a: SVector::zeros(), v_m: SVector::zeros() };
     let static_torque = plant.motor_torque(&x0, &SVector::zeros());
     let mut sim = crate::plant::Plant::new(plant, x0, 0.0, crate::plant::Accuracy::default());
@@ -416,7 +417,7 @@ pub fn excitation_run<R: Model<N, M>, const N: usize, const M: usize>(
         let torque = static_torque + pid.update(&reference, &measured);
         u.push(torque);
         q_m.push(measured);
-        sim.advance(&torque, h, 1).map_err(|e| format!("plant at t = {t:.4} s: {e}"))?;
+        sim.advance(&torque, h, 1).map_err(|e| SimError::solver(format!("plant at t = {t:.4} s: {e}")))?;
     }
     Ok(MotorData { h, u, q_m, v_m: None })
 }
@@ -424,20 +425,18 @@ pub fn excitation_run<R: Model<N, M>, const N: usize, const M: usize>(
 /// Read motor data for `M` motors from `path`: a header `t,u1..uM,qm1..qmM`
 /// and optionally `vm1..vmM`, one row per sample at a constant sample time.
 /// Every problem names the file and the line.
-pub fn read_motor_data<const M: usize>(path: &Path) -> Result<MotorData<M>, String> {
+pub fn read_motor_data<const M: usize>(path: &Path) -> Result<MotorData<M>, SimError> {
     let source = path.display().to_string();
     let columns = |prefix: &'static str| (1..=M).map(move |i| format!("{prefix}{i}"));
     let expected: Vec<String> = std::iter::once("t".to_owned()).chain(columns("u")).chain(columns("qm")).collect();
     let with_speeds: Vec<String> = expected.iter().cloned().chain(columns("vm")).collect();
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| format!("{source}: {e}"))?;
-    let header: Vec<String> = reader.headers().map_err(|e| format!("{source}: {e}"))?.iter().map(str::to_owned).collect();
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| SimError::input(&source, e))?;
+    let header: Vec<String> = reader.headers().map_err(|e| SimError::input(&source, e))?.iter().map(str::to_owned).collect();
     let speeds = header == with_speeds;
     if !(speeds || header == expected) {
-        return Err(format!(
-            "{source}: header must be '{}' (optionally with ',{}'), got '{}'",
-            expected.join(","),
-            columns("vm").collect::<Vec<_>>().join(","),
-            header.join(",")
+        return Err(SimError::input(
+            &source,
+            format!("header must be '{}' (optionally with ',{}'), got '{}'", expected.join(","), columns("vm").collect::<Vec<_>>().join(","), header.join(",")),
         ));
     }
     let (mut t, mut u, mut q_m, mut v_m) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -451,14 +450,14 @@ pub fn read_motor_data<const M: usize>(path: &Path) -> Result<MotorData<M>, Stri
         }
     }
     if t.len() < 8 {
-        return Err(format!("{source}: needs at least 8 samples (has {})", t.len()));
+        return Err(SimError::input(&source, format!("needs at least 8 samples (has {})", t.len())));
     }
     let h = t[1] - t[0];
     if h <= 0.0 {
-        return Err(format!("{source}: line 3: t = {} after t = {}: times must grow by a constant sample time", t[1], t[0]));
+        return Err(SimError::input(&source, format!("line 3: t = {} after t = {}: times must grow by a constant sample time", t[1], t[0])));
     }
     if let Some(k) = (0..t.len()).find(|&k| (t[k] - t[0] - k as f64 * h).abs() > 1e-6 * h) {
-        return Err(format!("{source}: line {}: t = {} is not on the sample grid of h = {h} from t = {}", k + 2, t[k], t[0]));
+        return Err(SimError::input(&source, format!("line {}: t = {} is not on the sample grid of h = {h} from t = {}", k + 2, t[k], t[0])));
     }
     Ok(MotorData { h, u, q_m, v_m: speeds.then_some(v_m) })
 }

@@ -5,6 +5,7 @@
 //! flexible-joint feedforward, and PID alone (with the static torques and
 //! motor positions of each reference point), for several tool masses.
 
+use crate::error::SimError;
 use crate::experiment::{PathSpec, PidSpec, circle_from_start};
 use crate::hold::Hold;
 use crate::path::{CirclePath, OutputMap};
@@ -57,13 +58,13 @@ pub struct InversionExperiment {
 
 impl InversionExperiment {
     /// Read an experiment file; the error names the file and the field.
-    pub fn load(path: &Path) -> Result<Self, String> {
+    pub fn load(path: &Path) -> Result<Self, SimError> {
         let text = crate::experiment::read_experiment(path)?;
-        let mut experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut experiment: Self = serde_yaml_ng::from_str(&text).map_err(|e| SimError::input(path.display(), e))?;
         let base = path.parent().unwrap_or(Path::new("."));
         experiment.robot = base.join(&experiment.robot);
         experiment.flexible_joint_robot = experiment.flexible_joint_robot.map(|p| base.join(p));
-        experiment.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        experiment.check().map_err(|e| SimError::input(path.display(), e))?;
         Ok(experiment)
     }
 
@@ -131,7 +132,7 @@ fn references<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, h: f64,
 pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(
     experiment: &InversionExperiment,
     robot: &R,
-) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), String> {
+) -> Result<(SVector<f64, N>, CirclePath, OutputMap<M>), SimError> {
     let (p, configuration) = (&experiment.path, &experiment.initial_configuration);
     let angle = 2.0 * std::f64::consts::PI * p.turns;
     match experiment.smoothness {
@@ -142,7 +143,8 @@ pub fn setup<R: Model<N, M>, const N: usize, const M: usize>(
             circle_from_start(robot, configuration, p, PolynomialStep::new(angle, duration, n))
         }
         None => {
-            let profile = SnapProfile::new(angle, p.speed / p.radius, p.acceleration / p.radius, p.ramp_time).map_err(|e| format!("path: {e}"))?;
+            let profile =
+                SnapProfile::new(angle, p.speed / p.radius, p.acceleration / p.radius, p.ramp_time).map_err(|e| SimError::setup(format!("path: {e}")))?;
             circle_from_start(robot, configuration, p, profile)
         }
     }
@@ -154,7 +156,7 @@ pub fn run_inversion_experiment<R, J, const N: usize, const M: usize, const NJ: 
     experiment: &InversionExperiment,
     robot: &R,
     flexible_joint: Option<&J>,
-) -> Result<(CirclePath, Vec<InversionCase>), String>
+) -> Result<(CirclePath, Vec<InversionCase>), SimError>
 where
     R: Model<N, M>,
     J: Model<NJ, MJ>,
@@ -165,11 +167,11 @@ where
     let z = sample_outputs(&path, &map, h, ((motion_end + experiment.settle_time) / h).ceil() as usize);
     let mass_index = R::INFO
         .parameter_index(&experiment.tool_mass_parameter)
-        .ok_or_else(|| format!("tool_mass_parameter: the robot has no parameter {}", experiment.tool_mass_parameter))?;
-    let x0 = initial_state_at_rest(robot, &z[0], &guess).map_err(|e| format!("initial state: {e}"))?;
+        .ok_or_else(|| SimError::setup(format!("tool_mass_parameter: the robot has no parameter {}", experiment.tool_mass_parameter)))?;
+    let x0 = initial_state_at_rest(robot, &z[0], &guess).map_err(|e| SimError::solver(format!("initial state: {e}")))?;
     let inertia = robot.dynamics_terms(&x0).m_m;
     let gains: [PidGains; M] = std::array::from_fn(|j| PidGains::triple_pole(inertia[j], experiment.pid.bandwidth));
-    let mut methods: Vec<(String, Result<Feedforward<M>, String>)> = vec![
+    let mut methods: Vec<(String, Result<Feedforward<M>, SimError>)> = vec![
         ("noncausal".into(), noncausal(robot, experiment, &z, &guess)),
         ("preview".into(), preview(robot, experiment, &z, &x0)),
         (format!("causal-bdf{}", experiment.order), causal(robot, experiment, &z, &x0)),
@@ -185,10 +187,10 @@ where
                 Ok(ffw) => {
                     let mut params = robot.parameters().to_vec();
                     params[mass_index] *= factor;
-                    let plant = R::from_parameters(&params).map_err(|e| e.to_string())?;
+                    let plant = R::from_parameters(&params).map_err(SimError::setup)?;
                     let setup =
                         LoopSetup { h, pid: Some(&gains), motion_end, points: experiment.points_per_sample, accuracy: Accuracy::default(), start: ffw.start };
-                    let outcome = closed_loop(plant, &guess, &path, &map, &ffw.references, &setup).map_err(|e| format!("{method}: {e}"))?;
+                    let outcome = closed_loop(plant, &guess, &path, &map, &ffw.references, &setup).map_err(|e| SimError::solver(format!("{method}: {e}")))?;
                     let peak = ffw.references.held.iter().map(|u| u.amax()).fold(0.0, f64::max);
                     InversionCase {
                         method: method.clone(),
@@ -208,7 +210,7 @@ where
                     max_orientation_error_mrad: None,
                     peak_torque_nm: None,
                     pre_actuation_ms: 0.0,
-                    failure: Some(why.clone()),
+                    failure: Some(why.to_string()),
                     outcome: None,
                 },
             };
@@ -223,9 +225,9 @@ fn noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     e: &InversionExperiment,
     z: &[SVector<f64, M>],
     guess: &SVector<f64, N>,
-) -> Result<Feedforward<M>, String> {
+) -> Result<Feedforward<M>, SimError> {
     let options = NoncausalOptions { post_actuation: Some(0.0), ..NoncausalOptions::default() };
-    let solution = solve_noncausal(robot, e.h, e.order, z, guess, &options).map_err(|err| err.to_string())?;
+    let solution = solve_noncausal(robot, e.h, e.order, z, guess, &options).map_err(SimError::solver)?;
     Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: solution.t[0] })
 }
 
@@ -234,14 +236,14 @@ fn preview<R: Model<N, M>, const N: usize, const M: usize>(
     e: &InversionExperiment,
     z: &[SVector<f64, M>],
     x0: &State<N, M>,
-) -> Result<Feedforward<M>, String> {
-    let probe = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], 0.0, None).map_err(|err| err.to_string())?;
+) -> Result<Feedforward<M>, SimError> {
+    let probe = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], 0.0, None).map_err(SimError::solver)?;
     let p = probe.preview();
     let start = 0.0 - p as f64 * e.h;
-    let mut solver = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], start, None).map_err(|err| err.to_string())?;
+    let mut solver = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], start, None).map_err(SimError::solver)?;
     let (mut u, mut states) = (vec![robot.motor_torque(x0, &SVector::zeros())], vec![*x0]);
     for k in 1..z.len() + p {
-        let sample = solver.step(&z[k.min(z.len() - 1)]).map_err(|err| err.to_string())?;
+        let sample = solver.step(&z[k.min(z.len() - 1)]).map_err(SimError::solver)?;
         u.push(sample.u);
         states.push(sample.state);
     }
@@ -253,8 +255,8 @@ fn causal<R: Model<N, M>, const N: usize, const M: usize>(
     e: &InversionExperiment,
     z: &[SVector<f64, M>],
     x0: &State<N, M>,
-) -> Result<Feedforward<M>, String> {
-    let solution = solve_trajectory(robot.clone(), e.h, e.order, *x0, 0.0, z, Options::default()).map_err(|err| err.to_string())?;
+) -> Result<Feedforward<M>, SimError> {
+    let solution = solve_trajectory(robot.clone(), e.h, e.order, *x0, 0.0, z, Options::default()).map_err(SimError::solver)?;
     Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: 0.0 })
 }
 
@@ -269,18 +271,18 @@ fn flexible_joint_feedforward<R, J, const N: usize, const M: usize, const NJ: us
     e: &InversionExperiment,
     z: &[SVector<f64, M>],
     guess: &SVector<f64, N>,
-) -> Result<Feedforward<M>, String>
+) -> Result<Feedforward<M>, SimError>
 where
     R: Model<N, M>,
     J: Model<NJ, MJ>,
 {
     if MJ != M || J::INFO.motors != R::INFO.motors {
-        return Err(format!("the flexible-joint model's motors {:?} are not the robot's {:?}", J::INFO.motors, R::INFO.motors));
+        return Err(SimError::setup(format!("the flexible-joint model's motors {:?} are not the robot's {:?}", J::INFO.motors, R::INFO.motors)));
     }
     let fj_guess = SVector::<f64, NJ>::from_fn(|i, _| R::INFO.dofs.iter().position(|d| Some(d) == J::INFO.dofs.get(i)).map_or(0.0, |k| guess[k]));
     let zj: Vec<SVector<f64, MJ>> = z.iter().map(recast).collect();
-    let x0 = initial_state_at_rest(fj, &zj[0], &fj_guess).map_err(|err| err.to_string())?;
-    let solution = solve_trajectory(fj.clone(), e.h, e.order, x0, 0.0, &zj, Options::default()).map_err(|err| err.to_string())?;
+    let x0 = initial_state_at_rest(fj, &zj[0], &fj_guess).map_err(SimError::solver)?;
+    let solution = solve_trajectory(fj.clone(), e.h, e.order, x0, 0.0, &zj, Options::default()).map_err(SimError::solver)?;
     let held = Hold::Corrected.staircase(fj, e.h, &solution.u, &solution.states);
     let references = References {
         held: held.iter().map(recast).collect(),
@@ -294,11 +296,11 @@ where
 
 /// PID alone: the static torque and motor position of each reference point
 /// (the robot at rest there, gravity and springs balanced), no dynamics.
-fn pid_alone<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, h: f64, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, String> {
+fn pid_alone<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, h: f64, z: &[SVector<f64, M>], x0: &State<N, M>) -> Result<Feedforward<M>, SimError> {
     let mut states = Vec::with_capacity(z.len());
     let mut previous = x0.q_a;
     for zk in z {
-        let x = initial_state_at_rest(robot, zk, &previous).map_err(|err| err.to_string())?;
+        let x = initial_state_at_rest(robot, zk, &previous).map_err(SimError::solver)?;
         previous = x.q_a;
         states.push(x);
     }

@@ -6,6 +6,7 @@
 
 pub mod analysis;
 pub mod batch;
+pub mod error;
 pub mod experiment;
 pub mod hold;
 pub mod identification;

@@ -9,6 +9,7 @@
 //! rounding for the spec's polynomial springs.
 
 use crate::analysis::{ZeroDynamicsError, zero_dynamics};
+use crate::error::SimError;
 use flexdae_model::{Model, State};
 use flexdae_solver::RowRoles;
 use nalgebra::{Complex, DMatrix, DVector, SVector};
@@ -42,8 +43,8 @@ const MAX_ITERATIONS: usize = 50;
 /// The rest state with the actuated arm DOFs at `actuated` (in the order of
 /// the motors): every other arm DOF and every motor at its static deflection
 /// under the springs and gravity, by Newton on the arm residual.
-pub fn rest_state_at<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, actuated: &SVector<f64, M>) -> Result<State<N, M>, String> {
-    let roles = RowRoles::of::<R>().ok_or("the robot's DOF and motor names do not fit its dimensions")?;
+pub fn rest_state_at<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, actuated: &SVector<f64, M>) -> Result<State<N, M>, SimError> {
+    let roles = RowRoles::of::<R>().ok_or_else(|| SimError::setup("the robot's DOF and motor names do not fit its dimensions"))?;
     let (motor_dof, free) = (roles.motor_dof, roles.elastic());
     let mut x = State::<N, M>::zeros();
     for (j, &k) in motor_dof.iter().enumerate() {
@@ -56,9 +57,12 @@ pub fn rest_state_at<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, 
         let jac = robot.arm_residual_jacobians(&x, &still);
         // unknowns: the free arm DOFs, then the motors
         let a = DMatrix::from_fn(N, N, |i, c| if c < free.len() { jac.dq_a[(i, free[c])] } else { jac.dq_m[(i, c - free.len())] });
-        let step = a.lu().solve(&DVector::from_column_slice(r.as_slice())).ok_or("the static stiffness is singular at this configuration")?;
+        let step = a
+            .lu()
+            .solve(&DVector::from_column_slice(r.as_slice()))
+            .ok_or_else(|| SimError::solver("the static stiffness is singular at this configuration"))?;
         if !step.iter().all(|v| v.is_finite()) {
-            return Err("the static deflection is not finite".into());
+            return Err(SimError::solver("the static deflection is not finite"));
         }
         for (c, &k) in free.iter().enumerate() {
             x.q_a[k] -= step[c];
@@ -70,7 +74,7 @@ pub fn rest_state_at<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, 
             return Ok(x);
         }
     }
-    Err(format!("the static deflection did not converge in {MAX_ITERATIONS} Newton iterations"))
+    Err(SimError::solver(format!("the static deflection did not converge in {MAX_ITERATIONS} Newton iterations")))
 }
 
 /// A pole this small against the largest is a rigid-body mode (`s = 0` in

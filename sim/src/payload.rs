@@ -4,6 +4,7 @@
 //! positions with noise, identifies the tool mass ([`crate::identification`])
 //! and computes the feedforward with it.
 
+use crate::error::SimError;
 use crate::experiment::{Case, CaseResult, Experiment, IdentificationSpec, pid_gains, run_case, with_tool_mass_delta};
 use crate::identification::{IdentifyOptions, MotorData, excitation_run, identify, measured};
 use crate::run::{dae_references, sample_outputs};
@@ -38,12 +39,13 @@ pub fn identified_cases<R: Model<N, M>, const N: usize, const M: usize>(
     spec: &IdentificationSpec,
     robot: &R,
     mut progress: impl FnMut(&CaseResult),
-) -> Result<(Vec<IdentifiedMass>, Vec<CaseResult>), String> {
+) -> Result<(Vec<IdentifiedMass>, Vec<CaseResult>), SimError> {
     let (guess, path, map) = experiment.setup(robot)?;
     let parameter = experiment.tool_mass_parameter.as_str();
-    let mass_index = R::INFO.parameter_index(parameter).ok_or_else(|| format!("tool_mass_parameter: the robot has no parameter {parameter}"))?;
+    let mass_index =
+        R::INFO.parameter_index(parameter).ok_or_else(|| SimError::setup(format!("tool_mass_parameter: the robot has no parameter {parameter}")))?;
     let gains = pid_gains(experiment, robot);
-    let start = initial_state_at_rest(robot, &map.outputs(&path.at(0.0)[0], false), &guess).map_err(|e| format!("initial state: {e}"))?;
+    let start = initial_state_at_rest(robot, &map.outputs(&path.at(0.0)[0], false), &guess).map_err(|e| SimError::solver(format!("initial state: {e}")))?;
     let (mut masses, mut results) = (Vec::new(), Vec::new());
     for (k, &delta) in experiment.tool_mass_deltas.iter().filter(|d| **d != 0.0).enumerate() {
         let plant = with_tool_mass_delta(robot, mass_index, delta)?;
@@ -51,7 +53,7 @@ pub fn identified_cases<R: Model<N, M>, const N: usize, const M: usize>(
         let run = excitation_run(plant.clone(), &start.q_m, (spec.amplitude, &spec.frequencies, spec.duration), h0, &gains)?;
         let noisy = measured(&run, spec.torque_noise, spec.encoder_resolution, spec.seed + k as u64)?;
         let fit = |data: &MotorData<M>| {
-            identify(robot, data, &[parameter], &IdentifyOptions::default()).map_err(|e| format!("identification, tool {delta:+} kg: {e}"))
+            identify(robot, data, &[parameter], &IdentifyOptions::default()).map_err(|e| SimError::solver(format!("identification, tool {delta:+} kg: {e}")))
         };
         let (estimate, noise_free) = (fit(&noisy)?, fit(&run)?);
         masses.push(IdentifiedMass {

@@ -1,5 +1,6 @@
 //! The experiment's outputs: the table, `results.json`, CSV signals and plots.
 
+use crate::error::SimError;
 use crate::experiment::{CaseResult, PaperFigure};
 use crate::path::CirclePath;
 use plotters::coord::Shift;
@@ -201,10 +202,10 @@ where
 }
 
 /// Write an SVG line plot.
-pub fn plot(path: &Path, title: &str, axes: (&str, &str), series: &[Series], log: bool, equal: bool) -> Result<(), String> {
+pub fn plot(path: &Path, title: &str, axes: (&str, &str), series: &[Series], log: bool, equal: bool) -> Result<(), SimError> {
     let size = if equal { (700, 700) } else { (900, 500) };
     let area = SVGBackend::new(path, size).into_drawing_area();
-    draw(&area, title, axes, series, log, equal)
+    draw(&area, title, axes, series, log, equal).map_err(|e| SimError::output(path.display(), e))
 }
 
 /// Fig. 6: the path angle and its derivatives, each scaled to its peak.
@@ -226,9 +227,9 @@ pub fn path_angle_series(path: &CirclePath, end: f64) -> Vec<Series> {
 }
 
 /// Write a text file, creating its folder.
-pub fn write(path: &Path, contents: &str) -> Result<(), String> {
+pub fn write(path: &Path, contents: &str) -> Result<(), SimError> {
     if let Some(dir) = path.parent() {
-        fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        fs::create_dir_all(dir).map_err(|e| SimError::output(dir.display(), e))?;
     }
-    fs::write(path, contents).map_err(|e| format!("{}: {e}", path.display()))
+    fs::write(path, contents).map_err(|e| SimError::output(path.display(), e))
 }

@@ -1,6 +1,7 @@
 //! One closed-loop case: a feedforward computed ahead over the whole reference,
 //! then the plant driven by the held feedforward torque plus the motor PID.
 
+use crate::error::SimError;
 use crate::hold::Hold;
 use crate::path::{CirclePath, OutputMap};
 use crate::pid::{Pid, PidGains};
@@ -54,7 +55,7 @@ pub fn dae_references<F: Model<N, M>, const N: usize, const M: usize>(
     startup: Startup,
     hold: Hold,
     guess: &SVector<f64, N>,
-) -> Result<(References<M>, Vec<State<N, M>>), String> {
+) -> Result<(References<M>, Vec<State<N, M>>), SimError> {
     let options = Options { startup, ..Options::default() };
     dae_references_with(robot, z, h, order, options, hold, guess)
 }
@@ -68,10 +69,10 @@ pub fn dae_references_with<F: Model<N, M>, const N: usize, const M: usize>(
     options: Options,
     hold: Hold,
     guess: &SVector<f64, N>,
-) -> Result<(References<M>, Vec<State<N, M>>), String> {
-    let x0 = initial_state_at_rest(&robot, &z[0], guess).map_err(|e| format!("initial state: {e}"))?;
+) -> Result<(References<M>, Vec<State<N, M>>), SimError> {
+    let x0 = initial_state_at_rest(&robot, &z[0], guess).map_err(|e| SimError::solver(format!("initial state: {e}")))?;
     let check = robot.clone();
-    let solution = solve_trajectory(robot, h, order, x0, 0.0, z, options).map_err(|e| e.to_string())?;
+    let solution = solve_trajectory(robot, h, order, x0, 0.0, z, options).map_err(SimError::solver)?;
     let max_constraint_residual = solution.states.iter().zip(z).map(|(x, zk)| (check.output(&x.q_a) - zk).amax()).fold(0.0, f64::max);
     let steps = solution.iterations.len().saturating_sub(1).max(1);
     let references = References {
@@ -148,12 +149,12 @@ pub fn closed_loop<P: Model<N, M>, const N: usize, const M: usize, const MF: usi
     map: &OutputMap<M>,
     refs: &References<MF>,
     setup: &LoopSetup<'_, M>,
-) -> Result<Outcome, String> {
+) -> Result<Outcome, SimError> {
     if MF != M {
-        return Err(format!("the feedforward has {MF} motors, the plant {M}"));
+        return Err(SimError::setup(format!("the feedforward has {MF} motors, the plant {M}")));
     }
     let z0 = map.outputs(&path.at(setup.start)[0], false);
-    let x0 = initial_state_at_rest(&plant, &z0, guess).map_err(|e| format!("plant initial state: {e}"))?;
+    let x0 = initial_state_at_rest(&plant, &z0, guess).map_err(|e| SimError::solver(format!("plant initial state: {e}")))?;
     // the plant's clock starts at 0 at sample 0
     let mut sim = Plant::new(plant, x0, 0.0, setup.accuracy);
     let u_ffw: Vec<SVector<f64, M>> = refs.held.iter().map(recast).collect();
@@ -187,7 +188,7 @@ pub fn closed_loop<P: Model<N, M>, const N: usize, const M: usize, const MF: usi
             q_m_ref: reference_q_m.as_slice().to_vec(),
             q_m: x.q_m.as_slice().to_vec(),
         });
-        let points = sim.advance(&u, setup.h, setup.points).map_err(|e| e.to_string())?;
+        let points = sim.advance(&u, setup.h, setup.points).map_err(SimError::solver)?;
         for (clock, xp) in points {
             let tp = clock + setup.start;
             let tool = sim.robot().tool_pose(&xp.q_a).0;

@@ -2,6 +2,7 @@
 //! the paper's circle in the plane of the robot's first two position outputs,
 //! from rest.
 
+use crate::error::SimError;
 use crate::path::{CirclePath, OutputMap};
 use crate::profile::SnapProfile;
 use crate::run::sample_outputs;
@@ -19,7 +20,7 @@ pub struct Scenario<const N: usize, const M: usize> {
 
 /// The circle (25 mm, 0.5 m/s, 15 m/s^2) through the tool point of the
 /// configuration with the actuated DOFs at 0.3 rad and the elastic ones at 0.
-pub fn scenario<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, h: f64, steps: usize) -> Result<Scenario<N, M>, String> {
+pub fn scenario<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, h: f64, steps: usize) -> Result<Scenario<N, M>, SimError> {
     let mut guess = SVector::<f64, N>::zeros();
     for (k, dof) in R::INFO.dofs.iter().enumerate() {
         if R::INFO.motors.contains(dof) {
@@ -28,15 +29,15 @@ pub fn scenario<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, h: f6
     }
     let axes: Vec<usize> = R::INFO.outputs.iter().filter_map(|o| ["x", "y", "z"].iter().position(|a| a == o)).collect();
     if axes.len() < 2 {
-        return Err(format!("{}: the circle needs two position outputs", R::INFO.name));
+        return Err(SimError::setup(format!("{}: the circle needs two position outputs", R::INFO.name)));
     }
     let (mut toward, mut heading) = (Vector3::zeros(), Vector3::zeros());
     toward[axes[0]] = -1.0;
     heading[axes[1]] = 1.0;
-    let profile = SnapProfile::new(2.0 * std::f64::consts::PI, 20.0, 600.0, 1.0 / 30.0).map_err(|e| e.to_string())?;
+    let profile = SnapProfile::new(2.0 * std::f64::consts::PI, 20.0, 600.0, 1.0 / 30.0).map_err(SimError::setup)?;
     let path = CirclePath::through(robot.tool_pose(&guess).0, toward, heading, 0.025, profile);
     let map = OutputMap::<M>::new(R::INFO.outputs, &robot.output(&guess));
     let z = sample_outputs(&path, &map, h, steps);
-    let x0 = initial_state_at_rest(robot, &z[0], &guess).map_err(|e| e.to_string())?;
+    let x0 = initial_state_at_rest(robot, &z[0], &guess).map_err(SimError::solver)?;
     Ok(Scenario { x0, z })
 }
