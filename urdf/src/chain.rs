@@ -158,12 +158,14 @@ pub struct Converter<'a> {
     pub urdf_problems: Vec<String>,
     /// What was done that a user should know (welded links, turned frames).
     pub notes: Vec<String>,
+    /// The joints the import read: the chain's, and those of the links welded into it.
+    pub used: Vec<String>,
 }
 
 impl<'a> Converter<'a> {
     /// A converter of `tree` with `overlay`.
     pub fn new(tree: &'a Tree<'a>, overlay: &'a Overlay) -> Self {
-        Self { tree, overlay, problems: Vec::new(), urdf_problems: Vec::new(), notes: Vec::new() }
+        Self { tree, overlay, problems: Vec::new(), urdf_problems: Vec::new(), notes: Vec::new(), used: Vec::new() }
     }
 
     /// The spec's bodies from `base` to the tool link, a comment on each
@@ -175,6 +177,8 @@ impl<'a> Converter<'a> {
             return None;
         }
         let on_chain: Vec<&str> = chain.iter().map(|j| j.name.as_str()).collect();
+        self.used.extend(on_chain.iter().map(|j| j.to_string()));
+        self.mark_ground(base, &on_chain);
         let base_link = self.tree.links[base];
         let mut bodies =
             vec![Body { name: spec_name(base), mass: 0.0, com: [0.0; 3], inertia: [0.0; 6], length: [0.0; 3], orientation: [0.0; 3], joint: Vec::new() }];
@@ -295,6 +299,17 @@ impl<'a> Converter<'a> {
         }
     }
 
+    /// The joints of what hangs off the base link beside the chain: fixed to
+    /// the ground, whatever the overlay says of them.
+    fn mark_ground(&mut self, link: &str, on_chain: &[&str]) {
+        for joint in self.tree.children.get(link).map_or(&[][..], Vec::as_slice) {
+            if !on_chain.contains(&joint.name.as_str()) {
+                self.used.push(joint.name.clone());
+                self.mark_ground(&joint.child, on_chain);
+            }
+        }
+    }
+
     /// A chain link's mass data with everything that hangs off it, in its frame.
     fn welded_mass(&mut self, link: &str, on_chain: &[&str]) -> Option<MassProperties> {
         let mut mass = own_mass(self.tree.links[link]);
@@ -302,6 +317,7 @@ impl<'a> Converter<'a> {
             if on_chain.contains(&joint.name.as_str()) {
                 continue;
             }
+            self.used.push(joint.name.clone());
             let role = self.overlay.role(&joint.name);
             if role.is_some_and(|r| !r.elastic.is_empty()) {
                 self.problems.push(format!("joints.{}.elastic: the joint is off the chain from base to tool; only chain joints may add DOFs", joint.name));

@@ -85,6 +85,9 @@ pub fn convert(urdf: &str, urdf_name: &str, overlay_text: &str, overlay_name: &s
         }
     }
     let built = converter.bodies(&base);
+    for role in overlay.joints.iter().filter(|r| known.contains(&r.joint.as_str()) && !converter.used.contains(&r.joint)) {
+        converter.problems.push(format!("joints.{}: neither between the base and the tool nor below a link between them: nothing reads it", role.joint));
+    }
     if !(converter.problems.is_empty() && converter.urdf_problems.is_empty()) {
         let mut error = in_file(urdf_name, converter.urdf_problems);
         error.problems.extend(in_file(overlay_name, converter.problems).problems);
