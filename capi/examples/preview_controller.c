@@ -23,27 +23,7 @@ enum { N = FLEXDAE_PLANAR5DOF_N, M = FLEXDAE_PLANAR5DOF_M, MAX_SAMPLES = 100000 
 long flexdae_example_allocations(void) __attribute__((weak));
 void flexdae_example_count_allocations(int on) __attribute__((weak));
 
-static double reference[MAX_SAMPLES][M];
-
-static int read_reference(const char *path) {
-    FILE *file = fopen(path, "r");
-    if (!file) {
-        perror(path);
-        return -1;
-    }
-    char header[256];
-    if (!fgets(header, sizeof header, file)) {
-        fclose(file);
-        return -1;
-    }
-    int samples = 0;
-    double t;
-    while (samples < MAX_SAMPLES && fscanf(file, "%lf,%lf,%lf", &t, &reference[samples][0], &reference[samples][1]) == 1 + M) {
-        samples++;
-    }
-    fclose(file);
-    return samples;
-}
+#include "reference_csv.h"
 
 int main(int argc, char **argv) {
     if (argc != 5) {

@@ -57,6 +57,26 @@ fn preview_torques(z: &[SVector<f64, 2>], preview: usize) -> Vec<SVector<f64, 2>
     (1..z.len() + preview).map(|k| solver.step(&z[k.min(z.len() - 1)]).unwrap().u).collect()
 }
 
+/// The example `source` of `capi/examples`, compiled against the header in
+/// `dir/include` and `library` (gcc for C, g++ for C++); with `counted`, the
+/// malloc-counting shim wrapped around the allocator. The program's path.
+fn compile(dir: &Path, library: &Path, source: &str, counted: bool) -> PathBuf {
+    let examples = repo().join("capi/examples");
+    let program = dir.join(source.replace('.', "_"));
+    let (compiler, standard) = if source.ends_with(".cpp") { ("g++", "-std=c++17") } else { ("gcc", "-std=c11") };
+    let mut command = Command::new(compiler);
+    command.args([standard, "-O2", "-Wall", "-Wextra", "-Werror", "-I"]).arg(dir.join("include")).arg(examples.join(source));
+    if counted {
+        command.arg(examples.join("count_allocations.c"));
+    }
+    command.arg(library);
+    if counted {
+        command.arg("-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=posix_memalign,--wrap=aligned_alloc");
+    }
+    run(command.args(["-lpthread", "-ldl", "-lm", "-o"]).arg(&program));
+    program
+}
+
 /// The torques a program printed, one `t,u1,u2` row a sample.
 fn torques(printed: &str) -> Vec<[u64; 2]> {
     printed
@@ -77,30 +97,8 @@ fn the_c_and_cpp_controllers_step_like_the_rust_solver_without_allocating() {
     let (reference, expected) = reference_and_torques(dir);
     let bits = |u: &[SVector<f64, 2>]| -> Vec<[u64; 2]> { u.iter().map(|u| [u[0].to_bits(), u[1].to_bits()]).collect() };
     let expected = bits(&expected);
-    let examples = repo().join("capi/examples");
-    let include = dir.join("include");
-    let system = ["-lpthread", "-ldl", "-lm"];
-    let wrap = "-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=posix_memalign,--wrap=aligned_alloc";
-    let c_program = dir.join("controller");
-    run(Command::new("gcc")
-        .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(&include)
-        .arg(examples.join("controller.c"))
-        .arg(examples.join("count_allocations.c"))
-        .arg(&library)
-        .arg(wrap)
-        .args(system)
-        .arg("-o")
-        .arg(&c_program));
-    let cpp_program = dir.join("controller_cpp");
-    run(Command::new("g++")
-        .args(["-std=c++17", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(&include)
-        .arg(examples.join("controller.cpp"))
-        .arg(&library)
-        .args(system)
-        .arg("-o")
-        .arg(&cpp_program));
+    let c_program = compile(dir, &library, "controller.c", true);
+    let cpp_program = compile(dir, &library, "controller.cpp", false);
     let args = [reference.to_str().unwrap(), &H.to_string(), &ORDER.to_string()];
     let c_output = run(Command::new(&c_program).args(args));
     assert_eq!(torques(&c_output), expected, "the C controller's torques differ from the Rust solver's");
@@ -111,17 +109,7 @@ fn the_c_and_cpp_controllers_step_like_the_rust_solver_without_allocating() {
     assert!(count(&c_output, "allocations during create") >= 1, "the shim counts nothing: {c_output}");
     assert_eq!(count(&c_output, "allocations during 600 steps"), 0, "{c_output}");
 
-    let preview_program = dir.join("preview_controller");
-    run(Command::new("gcc")
-        .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(&include)
-        .arg(examples.join("preview_controller.c"))
-        .arg(examples.join("count_allocations.c"))
-        .arg(&library)
-        .arg(wrap)
-        .args(system)
-        .arg("-o")
-        .arg(&preview_program));
+    let preview_program = compile(dir, &library, "preview_controller.c", true);
     const PREVIEW: usize = 40;
     let preview_output = run(Command::new(&preview_program).args([args[0], args[1], args[2], &PREVIEW.to_string()]));
     let z = scenario(&Planar5dof::nominal(), H, 600).unwrap().z;

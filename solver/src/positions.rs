@@ -231,33 +231,34 @@ pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     settings: &NewtonSettings,
     cache: &mut NewtonCache<N, M>,
 ) -> Result<Solved<N, M>, SolveFailure> {
-    let arm = arm_positions(robot, roles, affine, z, q_a, &q_m, settings, cache)?;
-    let q_m = motor_positions(robot, roles, affine, z, &arm, q_m, settings, cache)?;
+    let problem = StepProblem { robot, roles, affine, z };
+    let arm = arm_positions(&problem, q_a, &q_m, settings, cache)?;
+    let q_m = motor_positions(&problem, &arm, q_m, settings, cache)?;
     let (state, a_a) = affine.state(&arm.q_a, &q_m);
     Ok(Solved { state, a_a, iterations: arm.iterations, refreshes: arm.refreshes })
 }
 
-/// What the arm's iteration solves for: the robot, its rows, the affine BDF
-/// state, the reference and the motor positions it holds fixed.
-struct ArmProblem<'a, R, const N: usize, const M: usize> {
+/// What one step solves: the robot, its rows, the affine BDF state and the reference.
+struct StepProblem<'a, R, const N: usize, const M: usize> {
     robot: &'a R,
     roles: &'a RowRoles<N, M>,
     affine: &'a Affine<N, M>,
     z: &'a SVector<f64, M>,
-    q_m: &'a SVector<f64, M>,
 }
 
-impl<R: Model<N, M>, const N: usize, const M: usize> ArmProblem<'_, R, N, M> {
-    /// The arm residual and the equations the matrix solves at `q_a`; with no
-    /// matrix in `cache`, a fresh one is evaluated and factorised (`true`).
+impl<R: Model<N, M>, const N: usize, const M: usize> StepProblem<'_, R, N, M> {
+    /// The arm residual and the equations the matrix solves at `q_a` (the
+    /// motors at `q_m`); with no matrix in `cache`, a fresh one is evaluated
+    /// and factorised (`true`).
     fn equations(
         &self,
         q_a: &SVector<f64, N>,
+        q_m: &SVector<f64, M>,
         trig: &Trig<N>,
         cache: &mut NewtonCache<N, M>,
         iterations: usize,
     ) -> Result<(SVector<f64, N>, SVector<f64, N>, bool), SolveFailure> {
-        let (x, a_a) = self.affine.state(q_a, self.q_m);
+        let (x, a_a) = self.affine.state(q_a, q_m);
         let (r, output_error, fresh) = if cache.inverse.is_none() {
             let system = self.robot.newton_system(&x, &a_a, self.affine.c_v, self.affine.c_a, self.z, trig);
             if !all_finite(&system.r) || !all_finite(&system.newton_matrix) {
@@ -364,22 +365,17 @@ impl Steps {
     }
 }
 
-/// The simplified Newton iteration on the elastic rows and outputs.
-#[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
+/// The simplified Newton iteration on the elastic rows and outputs, the motors at `q_m`.
 fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
-    robot: &R,
-    roles: &RowRoles<N, M>,
-    affine: &Affine<N, M>,
-    z: &SVector<f64, M>,
+    problem: &StepProblem<'_, R, N, M>,
     mut q_a: SVector<f64, N>,
     q_m: &SVector<f64, M>,
     settings: &NewtonSettings,
     cache: &mut NewtonCache<N, M>,
 ) -> Result<ArmPositions<N>, SolveFailure> {
-    if cache.c_v != affine.c_v {
+    if cache.c_v != problem.affine.c_v {
         cache.inverse = None;
     }
-    let problem = ArmProblem { robot, roles, affine, z, q_m };
     let (mut iterations, mut refreshes) = (0, 0);
     let mut steps = Steps { previous: None, fresh: false, after_refresh: false, last_size: f64::INFINITY };
     let mut last_step = SVector::<f64, N>::zeros();
@@ -392,7 +388,7 @@ fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
         if settings.refresh_contraction <= 0.0 {
             cache.inverse = None;
         }
-        let (r, f, fresh) = problem.equations(&q_a, &trig, cache, iterations)?;
+        let (r, f, fresh) = problem.equations(&q_a, q_m, &trig, cache, iterations)?;
         if fresh {
             refreshes += 1;
             (steps.fresh, steps.previous) = (true, None);
@@ -411,17 +407,14 @@ fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
 /// The actuated rows at the final arm positions, each for its motor: to
 /// first order from the last evaluation (the last step is at the
 /// tolerance), then, for a nonlinear gearbox, each row's own iteration.
-#[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
 fn motor_positions<const N: usize, const M: usize, R: Model<N, M>>(
-    robot: &R,
-    roles: &RowRoles<N, M>,
-    affine: &Affine<N, M>,
-    z: &SVector<f64, M>,
+    problem: &StepProblem<'_, R, N, M>,
     arm: &ArmPositions<N>,
     mut q_m: SVector<f64, M>,
     settings: &NewtonSettings,
     cache: &NewtonCache<N, M>,
 ) -> Result<SVector<f64, M>, SolveFailure> {
+    let StepProblem { robot, roles, affine, z } = problem;
     let (q_a, iterations) = (arm.q_a, arm.iterations);
     let r_final = arm.r - cache.newton_matrix * arm.last_step;
     let mut r_k = SVector::<f64, M>::from_fn(|j, _| r_final[roles.motor_dof[j]]);
