@@ -1,7 +1,7 @@
 //! `flexdae ffw`: the feedforward of a sampled reference, CSV in and out.
 
 use crate::robot::resolve;
-use flexdae_inversion::{NoncausalOptions, Preview, resolved_order, solve_noncausal_reporting};
+use flexdae_inversion::{NoncausalOptions, PreviewRun, PreviewRunError, resolved_order, run_preview, solve_noncausal_reporting};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
@@ -170,7 +170,7 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         let (order, note) = stable_inversion_order(robot, request, x0)?;
         let summary = match (&request.noncausal, request.preview) {
             (Some(options), _) => noncausal(robot, request, order, z, x0, options),
-            (None, look_ahead) => preview(robot.clone(), request, order, z, x0, look_ahead.flatten()),
+            (None, look_ahead) => preview(robot, request, order, z, x0, look_ahead.flatten()),
         };
         return summary.map(|s| note + &s);
     }
@@ -340,7 +340,7 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
 /// `flexdae ffw --preview`: the controller's solver, one step per sample, from
 /// `-P h` (at rest) to `P h` past the reference's end, each step timed.
 fn preview<const N: usize, const M: usize, R: Model<N, M>>(
-    robot: R,
+    robot: &R,
     request: &Request<'_>,
     order: usize,
     z: &[SVector<f64, M>],
@@ -353,37 +353,23 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
         Some(s) => return Err(format!("--preview-time must be a number >= 0 (got {s})")),
         None => None,
     };
-    let probe = Preview::new(robot.clone(), h, order, *x0, z[0], 0.0, samples).map_err(|e| e.to_string())?;
-    let p = probe.preview();
-    let t0 = 0.0 - p as f64 * h; // not -0.0 without preview
-    let mut solver = Preview::new(robot.clone(), h, order, *x0, z[0], t0, samples).map_err(|e| e.to_string())?;
-    let reference = |k: isize| z[k.clamp(0, z.len() as isize - 1) as usize];
-    let (mut t, mut u, mut states) = (vec![t0], vec![robot.motor_torque(x0, &SVector::zeros())], vec![*x0]);
-    let mut times = Vec::with_capacity(z.len() + 2 * p);
-    for k in 1..z.len() + 2 * p {
-        let ahead = reference(k as isize);
-        let started = std::time::Instant::now();
-        let step = solver.step(&ahead);
-        times.push(started.elapsed().as_secs_f64());
-        match step {
-            Ok(sample) => {
-                t.push(sample.t);
-                u.push(sample.u);
-                states.push(sample.state);
-            }
-            Err(e) => {
-                write_solution(request, &t, &u, &states)?;
-                return Err(format!(
-                    "{}: preview: {e} (the {} samples before it are in {}); the preview solver keeps the internal dynamics \
-                     linearised at the start, and where they change much along the path (an unstable zero moving towards \
-                     the imaginary axis) it can fail: --noncausal solves the whole path",
-                    request.reference.display(),
-                    t.len(),
-                    request.out.display()
-                ));
-            }
+    let run = match run_preview(robot, h, order, z, x0, samples) {
+        Ok(run) => run,
+        Err(PreviewRunError::Setup(e)) => return Err(e.to_string()),
+        Err(PreviewRunError::Step { partial, error }) => {
+            write_solution(request, &partial.t, &partial.u, &partial.states)?;
+            return Err(format!(
+                "{}: preview: {error} (the {} samples before it are in {}); the preview solver keeps the internal dynamics \
+                 linearised at the start, and where they change much along the path (an unstable zero moving towards \
+                 the imaginary axis) it can fail: --noncausal solves the whole path",
+                request.reference.display(),
+                partial.t.len(),
+                request.out.display()
+            ));
         }
-    }
+    };
+    let PreviewRun { preview: p, t, u, states, step_seconds: mut times } = run;
+    let t0 = t[0];
     let warnings = write_solution(request, &t, &u, &states)?;
     times.sort_by(f64::total_cmp);
     let quantile = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize] * 1e6;

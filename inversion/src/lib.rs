@@ -28,7 +28,7 @@ use flexdae_model::{Model, State, Trig};
 use flexdae_solver::{InitialError, RowRoles, bdf, initial_state_at_rest};
 use horizon::Horizon;
 use nalgebra::SVector;
-pub use preview::{Preview, PreviewError, PreviewSample};
+pub use preview::{Preview, PreviewError, PreviewRun, PreviewRunError, PreviewSample, run_preview};
 use std::fmt;
 
 /// Settings of the noncausal solve.

@@ -456,3 +456,81 @@ impl UnstableCoupling {
         Ok(Self { kept, unstable_of_sample, drive, lambda_powers, lambda, preview_sum, correction })
     }
 }
+
+/// The preview solver run over a whole sampled reference as a controller
+/// runs it, from `-P h` (at rest, the reference held at its first sample)
+/// to `P h` past its end (held at its last), each step timed.
+#[derive(Debug, Clone)]
+pub struct PreviewRun<const N: usize, const M: usize> {
+    /// The look-ahead `P`, samples.
+    pub preview: usize,
+    /// Sample times, from `-P h`.
+    pub t: Vec<f64>,
+    /// Feedforward torques.
+    pub u: Vec<SVector<f64, M>>,
+    /// States.
+    pub states: Vec<State<N, M>>,
+    /// Each step's time, s.
+    pub step_seconds: Vec<f64>,
+}
+
+/// Why a [`run_preview`] stopped: the solver could not be built, or a step
+/// failed (with the samples before it).
+#[derive(Debug, Clone)]
+pub enum PreviewRunError<const N: usize, const M: usize> {
+    /// The solver could not be built.
+    Setup(PreviewError),
+    /// A step failed; `partial` holds the samples solved before it.
+    Step {
+        /// The samples before the failure.
+        partial: Box<PreviewRun<N, M>>,
+        /// The failed step.
+        error: StepError,
+    },
+}
+
+impl<const N: usize, const M: usize> fmt::Display for PreviewRunError<N, M> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Setup(e) => write!(f, "{e}"),
+            Self::Step { error, .. } => write!(f, "preview: {error}"),
+        }
+    }
+}
+
+impl<const N: usize, const M: usize> std::error::Error for PreviewRunError<N, M> {}
+
+/// [`Preview`] over the reference `z` (`z[k] = Z(k h)`) from the rest state
+/// `x0` at `z[0]`, with `preview` samples of look-ahead (`None`: from the
+/// unstable zeros); rows from `-P h` to `(len - 1 + P) h`.
+pub fn run_preview<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    h: f64,
+    order: usize,
+    z: &[SVector<f64, M>],
+    x0: &State<N, M>,
+    preview: Option<usize>,
+) -> Result<PreviewRun<N, M>, PreviewRunError<N, M>> {
+    let z0 = z.first().copied().ok_or(PreviewRunError::Setup(PreviewError::Input("the reference has no samples".into())))?;
+    let p = Preview::new(robot.clone(), h, order, *x0, z0, 0.0, preview).map_err(PreviewRunError::Setup)?.preview();
+    let t0 = 0.0 - p as f64 * h; // not -0.0 without preview
+    let mut solver = Preview::new(robot.clone(), h, order, *x0, z0, t0, Some(p)).map_err(PreviewRunError::Setup)?;
+    let steps = z.len() - 1 + 2 * p;
+    let mut run =
+        PreviewRun { preview: p, t: vec![t0], u: vec![robot.motor_torque(x0, &SVector::zeros())], states: vec![*x0], step_seconds: Vec::with_capacity(steps) };
+    for k in 1..=steps {
+        let ahead = z[k.min(z.len() - 1)];
+        let started = std::time::Instant::now();
+        let step = solver.step(&ahead);
+        run.step_seconds.push(started.elapsed().as_secs_f64());
+        match step {
+            Ok(sample) => {
+                run.t.push(sample.t);
+                run.u.push(sample.u);
+                run.states.push(sample.state);
+            }
+            Err(error) => return Err(PreviewRunError::Step { partial: Box::new(run), error }),
+        }
+    }
+    Ok(run)
+}

@@ -53,13 +53,17 @@ class Robot(_NativeRobot):
         ``tool_rotation``, ``z``, ``dz_dq_a``."""
         return super().eval(*(_array(v) for v in (q_a, q_m, v_a, v_m, a_a)))
 
-    def ffw(self, z, h, order=None, guess=None, noncausal=False, pre_actuation=None, post_actuation=None):
+    def ffw(self, z, h, order=None, guess=None, noncausal=False, pre_actuation=None, post_actuation=None,
+            preview=False, preview_time=None):
         """The feedforward of the reference ``z`` (a row per sample ``t_k = k h``)
         from rest at its first row: ``t``, ``u``, ``q_a``, ``q_m``, ``v_a``,
-        ``v_m``. Causal (BDF ``order``, default 1), or with ``noncausal`` the
-        stable inversion over the whole path (default order 4; rows from
-        ``-T_pre``)."""
-        return super().ffw(_array(z), h, order, guess, noncausal, pre_actuation, post_actuation)
+        ``v_m``. Causal (BDF ``order``, default 1); with ``noncausal`` the
+        stable inversion over the whole path (rows from ``-T_pre``); with
+        ``preview`` the controller's preview solver, stepped as a controller
+        steps it (look-ahead ``preview_time`` in seconds, default from the
+        unstable zeros; rows from ``-P h``). Those two default to BDF 4, or 2
+        where 4 would make a decaying internal mode grow."""
+        return super().ffw(_array(z), h, order, guess, noncausal, pre_actuation, post_actuation, preview, preview_time)
 
     def simulate(self, u, h, z0, guess=None):
         """The robot from rest at the output ``z0``, each row of ``u`` held for

@@ -33,8 +33,10 @@ class Robot:
         noncausal: bool = False,
         pre_actuation: float | None = None,
         post_actuation: float | None = None,
+        preview: bool = False,
+        preview_time: float | None = None,
     ) -> dict[str, Array]:
-        """t, u, q_a, q_m, v_a, v_m: one row per sample (from -T_pre with noncausal)."""
+        """t, u, q_a, q_m, v_a, v_m: one row per sample (from -T_pre with noncausal, from -P h with preview)."""
     def simulate(self, u: Array, h: float, z0: Sequence[float], guess: Sequence[float] | None = None) -> dict[str, Array]:
         """t, q_a, q_m, v_a, v_m, z at the samples, from rest at z0."""
     def analyze_json(self, configuration: Sequence[float]) -> str: ...
@@ -42,7 +44,7 @@ class Robot:
     def identify(self, u: Array, q_m: Array, h: float, names: Sequence[str], order: int = 4) -> dict[str, object]:
         """parameters, std (dicts by name), iterations, condition."""
 
-__all__ = ["FlexdaeError", "Robot"]
+__all__ = ["FlexdaeError", "ImportedSpec", "Robot", "import_urdf"]
 
 class ImportedSpec(NamedTuple):
     text: str

@@ -5,7 +5,7 @@
 //! `FlexdaeError` with the command line's messages.
 
 use flexdae::robot::{Resolved, resolve};
-use flexdae_inversion::{NoncausalOptions, solve_noncausal};
+use flexdae_inversion::{NoncausalOptions, resolved_order, run_preview, solve_noncausal};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::identification::{IdentifyOptions, MotorData, identify};
@@ -140,6 +140,8 @@ struct Feedforward {
     order: Option<usize>,
     guess: Option<Vec<f64>>,
     noncausal: Option<NoncausalOptions>,
+    /// The preview solver, with its look-ahead in seconds (`None`: from the unstable zeros).
+    preview: Option<Option<f64>>,
 }
 
 impl RobotVisitor for Feedforward {
@@ -151,14 +153,28 @@ impl RobotVisitor for Feedforward {
             return Err("z: needs two samples or more".into());
         }
         let (x0, _) = flexdae::ffw::rest_state(&robot, &z[0], &self.guess)?;
-        match self.noncausal {
-            Some(options) => {
-                let solution = solve_noncausal(&robot, self.h, self.order.unwrap_or(4), &z, &x0.q_a, &options).map_err(|e| format!("noncausal: {e}"))?;
+        // stable inversion: BDF 4 unless it makes a decaying internal mode grow (then 2)
+        let inversion_order = || match self.order {
+            Some(order) => Ok(order),
+            None => resolved_order(&robot, self.h, 4, &x0).map(|(order, _)| order).map_err(|e| e.to_string()),
+        };
+        match (self.noncausal, self.preview) {
+            (Some(options), _) => {
+                let solution = solve_noncausal(&robot, self.h, inversion_order()?, &z, &x0.q_a, &options).map_err(|e| format!("noncausal: {e}"))?;
                 Ok(trajectory(&solution.t, &solution.u, &solution.states))
             }
-            None => {
+            (None, Some(look_ahead)) => {
+                let samples = match look_ahead {
+                    Some(s) if s.is_finite() && s >= 0.0 => Some((s / self.h).round() as usize),
+                    Some(s) => return Err(format!("preview_time must be a number >= 0 (got {s})")),
+                    None => None,
+                };
+                let run = run_preview(&robot, self.h, inversion_order()?, &z, &x0, samples).map_err(|e| e.to_string())?;
+                Ok(trajectory(&run.t, &run.u, &run.states))
+            }
+            (None, None) => {
                 if let Some(why) = flexdae::ffw::not_minimum_phase(&robot, &x0) {
-                    return Err(format!("{why}: use noncausal=True (the whole path, offline)"));
+                    return Err(format!("{why}: use noncausal=True (the whole path, offline) or preview=True (the controller's solver)"));
                 }
                 let solution = solve_trajectory(robot, self.h, self.order.unwrap_or(1), x0, 0.0, &z, Options::default()).map_err(|e| e.to_string())?;
                 Ok(trajectory(&solution.t, &solution.u, &solution.states))
@@ -293,9 +309,12 @@ impl Robot {
     }
 
     /// The feedforward of the reference `z` (one row per sample, `t_k = k h`)
-    /// from rest at its first row: causal (BDF `order`, default 1), or stable
-    /// inversion over the whole path with `noncausal` (default order 4).
-    #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None))]
+    /// from rest at its first row: causal (BDF `order`, default 1), stable
+    /// inversion over the whole path with `noncausal`, or the controller's
+    /// preview solver with `preview` (look-ahead `preview_time`, s; default
+    /// from the unstable zeros); these two default to BDF 4, or 2 where 4
+    /// would make a decaying internal mode grow.
+    #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None, preview = false, preview_time = None))]
     #[allow(clippy::too_many_arguments)]
     fn ffw<'py>(
         &self,
@@ -307,9 +326,14 @@ impl Robot {
         noncausal: bool,
         pre_actuation: Option<f64>,
         post_actuation: Option<f64>,
+        preview: bool,
+        preview_time: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        if noncausal && preview {
+            return Err(error("ffw: noncausal and preview are two ways of one thing: ask for one".into()));
+        }
         let noncausal = noncausal.then_some(NoncausalOptions { pre_actuation, post_actuation, ..NoncausalOptions::default() });
-        let arrays = self.run(Feedforward { z: copied(&z), h, order, guess, noncausal })?;
+        let arrays = self.run(Feedforward { z: copied(&z), h, order, guess, noncausal, preview: preview.then_some(preview_time) })?;
         to_dict(py, arrays)
     }
 

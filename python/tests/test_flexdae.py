@@ -65,6 +65,28 @@ def test_a_non_minimum_phase_robot_needs_and_gets_the_noncausal_feedforward():
     assert error < 1e-4, f"{error:.3e} m off the 5 mm path"
 
 
+def test_the_preview_solver_drives_a_non_minimum_phase_robot_along_the_path_from_python():
+    robot = flexdae.Robot(str(SPECS / "spatial3r.yaml"))
+    guess = [0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.0]
+    z = circle(robot, guess, radius=0.005, seconds=0.2)
+    solution = robot.ffw(z, H, guess=guess, preview=True)
+    p = int(round(-solution["t"][0] / H))
+    assert p > 0 and len(solution["t"]) == len(z) + 2 * p
+    run = robot.simulate(solution["u"][:-1], H, z[0], guess=guess)
+    held = z[np.clip(np.arange(len(solution["t"])) - p, 0, len(z) - 1)]
+    error = np.abs(run["z"] - held).max()
+    assert error < 1e-4, f"{error:.3e} m off the 5 mm path"
+    # against the offline stable inversion at the same times: 6.9 % of its peak torque
+    # measured (its pre-actuation starts 268 samples ahead, the preview's 161)
+    offline = robot.ffw(z, H, guess=guess, noncausal=True)
+    k_preview, k_offline = (np.round(s["t"] / H).astype(int) for s in (solution, offline))
+    common = np.intersect1d(k_preview, k_offline)
+    u_preview, u_offline = (s["u"][np.searchsorted(k, common)] for s, k in ((solution, k_preview), (offline, k_offline)))
+    assert np.abs(u_preview - u_offline).max() < 0.1 * np.abs(u_offline).max()
+    with pytest.raises(flexdae.FlexdaeError, match="ask for one"):
+        robot.ffw(z, H, guess=guess, preview=True, noncausal=True)
+
+
 def test_the_tool_mass_is_identified_from_motor_data():
     nominal = flexdae.Robot(str(SPECS / "planar5dof.yaml"))
     plant = flexdae.Robot(str(SPECS / "planar5dof.yaml"), parameters={"rb3.mass": nominal.parameters["rb3.mass"] + 10.0})
