@@ -92,3 +92,32 @@ fn the_decoupling_rank_names_the_lost_output_direction() {
     let names = flexdae_planar5dof::Planar5dof::INFO.outputs;
     assert_eq!(lost_directions(&stretched, names), "+1.000 x", "{stretched:?}");
 }
+
+/// An internal motion the elastic equations have no inertia along is named:
+/// on the paper's robot with a massless third body, the one internal motion
+/// (the null vector of `dGamma/dq_a`, here the cross product of its two rows)
+/// carries nothing the elastic row of that body sees.
+#[test]
+fn a_massless_internal_motion_is_named() {
+    use flexdae_planar5dof::Planar5dof;
+    use flexdae_sim::analysis::ZeroDynamicsError;
+    use flexdae_solver::zero_dynamics::named_motion;
+    let info = Planar5dof::INFO;
+    let mut parameters = info.nominal_parameters.to_vec();
+    for name in ["rb3.mass", "rb3.inertia.xx", "rb3.inertia.yy", "rb3.inertia.zz"] {
+        parameters[info.parameter_index(name).unwrap()] = 0.0;
+    }
+    let robot = Planar5dof::from_parameters(&parameters).unwrap();
+    let guess = nalgebra::Vector3::new(0.0, 0.3, 0.0);
+    let x = flexdae_solver::initial_state_at_rest(&robot, &robot.output(&guess), &guess).unwrap();
+    let c = robot.output_jacobian(&x.q_a);
+    let row = |i: usize| nalgebra::Vector3::new(c[(i, 0)], c[(i, 1)], c[(i, 2)]);
+    let null = row(0).cross(&row(1));
+    let expected = named_motion(null.as_slice(), info.dofs);
+    match zero_dynamics(&robot, &x, &SVector::zeros()) {
+        Err(ZeroDynamicsError::RelativeDegree { motion }) => assert_eq!(motion, expected),
+        other => panic!("expected the massless motion {expected}, got {other:?}"),
+    }
+    // with its mass the same robot has zero dynamics
+    assert!(zero_dynamics(&Planar5dof::nominal(), &x, &SVector::zeros()).is_ok());
+}

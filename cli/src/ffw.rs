@@ -1,10 +1,10 @@
 //! `flexdae ffw`: the feedforward of a sampled reference, CSV in and out.
 
 use crate::robot::resolve;
-use flexdae_inversion::{NoncausalOptions, PreviewRun, PreviewRunError, resolved_order, run_preview, solve_noncausal_reporting};
+use flexdae_inversion::{NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, resolved_order, run_preview, solve_noncausal_reporting};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
-use flexdae_sim::analysis::{decoupling, frequency_hz, lost_directions, zero_dynamics};
+use flexdae_sim::analysis::{ZeroDynamicsError, decoupling, frequency_hz, lost_directions, zero_dynamics};
 use flexdae_sim::reference::{Reference, read_reference};
 use flexdae_sim::smoothness::rough_samples;
 use flexdae_solver::{Options, Solution, Startup, TrajectoryError, initial_state_at_rest, solve_trajectory};
@@ -192,6 +192,23 @@ pub fn not_minimum_phase<const N: usize, const M: usize, R: Model<N, M>>(robot: 
     ))
 }
 
+/// A noncausal failure as a message: for a singular window matrix on a robot
+/// whose internal dynamics at the start are degenerate (no inertia along some
+/// internal motion), that motion, and BDF 2 to try: on such a robot BDF 4's
+/// window can be singular where BDF 2's is not.
+pub fn noncausal_failure<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x0: &State<N, M>, order: usize, error: &NoncausalError) -> String {
+    let mut message = format!("noncausal: {error}");
+    if matches!(error, NoncausalError::Singular { .. })
+        && let Err(why @ ZeroDynamicsError::RelativeDegree { .. }) = zero_dynamics(robot, x0, &SVector::zeros())
+    {
+        let _ = write!(message, "; at the start {why}");
+        if order > 2 {
+            let _ = write!(message, " (try BDF 2: on such a robot BDF {order}'s window can be singular where BDF 2's is not)");
+        }
+    }
+    message
+}
+
 /// The causal feedforward, step by step from `t0`.
 fn causal<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
@@ -319,7 +336,7 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     if terminal {
         eprintln!();
     }
-    let solution = solved.map_err(|e| format!("{}: noncausal: {e}", request.reference.display()))?;
+    let solution = solved.map_err(|e| format!("{}: {}", request.reference.display(), noncausal_failure(robot, x0, order, &e)))?;
     let seconds = started.elapsed().as_secs_f64();
     let warnings = write_solution(request, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();

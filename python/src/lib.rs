@@ -160,7 +160,9 @@ impl RobotVisitor for Feedforward {
         };
         match (self.noncausal, self.preview) {
             (Some(options), _) => {
-                let solution = solve_noncausal(&robot, self.h, inversion_order()?, &z, &x0.q_a, &options).map_err(|e| format!("noncausal: {e}"))?;
+                let order = inversion_order()?;
+                let solution =
+                    solve_noncausal(&robot, self.h, order, &z, &x0.q_a, &options).map_err(|e| flexdae::ffw::noncausal_failure(&robot, &x0, order, &e))?;
                 Ok(trajectory(&solution.t, &solution.u, &solution.states))
             }
             (None, Some(look_ahead)) => {

@@ -20,7 +20,16 @@ pub enum ZeroDynamicsError {
     /// rotational DOFs spans at most `3 + (motors from that joint on) + (3 - d)`
     /// directions, so with six outputs every joint needs at least `d` motors
     /// from it to the tool (a tool body on an elastic ball joint fails this).
-    RelativeDegree,
+    /// Others: a body without inertia behind an elastic DOF, or elastic
+    /// rotations whose axes and an earlier actuated joint's are linearly
+    /// dependent at the state (tilt about both axes normal to a joint that
+    /// follows one normal to it, the tilts unloaded): turning that joint while
+    /// the tilts undo it moves only bodies that no elastic DOF carries.
+    RelativeDegree {
+        /// The internal motion (arm DOFs, named) along which the elastic
+        /// equations have no inertia: `+1.000 a.rz +0.84 b.rx ..`.
+        motion: String,
+    },
     /// The eigenvalue iteration did not converge.
     Eigenvalues,
 }
@@ -30,7 +39,13 @@ impl std::fmt::Display for ZeroDynamicsError {
         f.write_str(match self {
             Self::OutputRank => "the output Jacobian dGamma/dq_a has rank below the number of outputs",
             Self::MotorRank => "the motor springs act on fewer independent directions than there are motors",
-            Self::RelativeDegree => "the arm inertia projected on the unactuated equations and the output null space is singular",
+            Self::RelativeDegree { motion } => {
+                return write!(
+                    f,
+                    "the arm inertia projected on the unactuated equations and the output null space is singular: \
+                     along the internal motion {motion}, which keeps the outputs fixed, the elastic DOFs' equations have no inertia"
+                );
+            }
             Self::Eigenvalues => "the eigenvalue iteration did not converge",
         })
     }
@@ -70,12 +85,15 @@ pub fn zero_dynamics<const N: usize, const M: usize, R: Model<N, M>>(
     let a2 = project(&robot.mass_matrix(&x.q_a));
     let a1 = project(&jac.dv_a);
     let a0 = project(&jac.dq_a);
-    let sizes = a2.clone().svd(false, false).singular_values;
-    if sizes.min() <= 1e-12 * sizes.max() {
-        return Err(ZeroDynamicsError::RelativeDegree);
+    let svd = a2.clone().svd(false, true);
+    let (sizes, v_t) = (&svd.singular_values, svd.v_t.as_ref().ok_or(ZeroDynamicsError::Eigenvalues)?);
+    let smallest = sizes.imin();
+    let degenerate = || ZeroDynamicsError::RelativeDegree { motion: named_motion((&t * v_t.row(smallest).transpose()).as_slice(), R::INFO.dofs) };
+    if sizes[smallest] <= 1e-12 * sizes.max() {
+        return Err(degenerate());
     }
     let lu = a2.lu();
-    let (Some(k), Some(d)) = (lu.solve(&a0), lu.solve(&a1)) else { return Err(ZeroDynamicsError::RelativeDegree) };
+    let (Some(k), Some(d)) = (lu.solve(&a0), lu.solve(&a1)) else { return Err(degenerate()) };
     let companion = DMatrix::from_fn(2 * free, 2 * free, |i, j| match (i < free, j < free) {
         (true, true) => 0.0,
         (true, false) => f64::from(u8::from(j - free == i)),
@@ -86,4 +104,24 @@ pub fn zero_dynamics<const N: usize, const M: usize, R: Model<N, M>>(
     let mut poles: Vec<_> = schur.complex_eigenvalues().iter().copied().collect();
     poles.sort_by(|a, b| b.re.total_cmp(&a.re));
     Ok(poles)
+}
+
+/// `+1.000 a.rz +0.841 b.rx ..`: the entries of `motion` above 1e-3 of its
+/// largest with their DOF names, scaled to make that entry `+1`.
+pub fn named_motion(motion: &[f64], dofs: &[&str]) -> String {
+    let largest = motion.iter().copied().fold(0.0_f64, |m, a| if a.abs() > m.abs() { a } else { m });
+    let terms: Vec<String> =
+        motion.iter().zip(dofs).filter(|(a, _)| a.abs() > 1e-3 * largest.abs()).map(|(a, name)| format!("{:+.3} {name}", a / largest)).collect();
+    terms.join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::named_motion;
+
+    #[test]
+    fn a_motion_is_named_by_its_dofs_largest_first_positive() {
+        let dofs = ["base.rz", "arm.ry", "arm.rx", "arm.rz"];
+        assert_eq!(named_motion(&[-0.5, 1e-9, -0.42, 0.27], &dofs), "+1.000 base.rz +0.840 arm.rx -0.540 arm.rz");
+    }
 }
