@@ -93,15 +93,10 @@ fn the_decoupling_rank_names_the_lost_output_direction() {
     assert_eq!(lost_directions(&stretched, names), "+1.000 x", "{stretched:?}");
 }
 
-/// An internal motion the elastic equations have no inertia along is named:
-/// on the paper's robot with a massless third body, the one internal motion
-/// (the null vector of `dGamma/dq_a`, here the cross product of its two rows)
-/// carries nothing the elastic row of that body sees.
-#[test]
-fn a_massless_internal_motion_is_named() {
+/// The paper's robot with a massless third body, at rest at `0, 0.3`: its one
+/// internal motion carries nothing the elastic row of that body sees.
+fn massless_third_body() -> (flexdae_planar5dof::Planar5dof, State<3, 2>) {
     use flexdae_planar5dof::Planar5dof;
-    use flexdae_sim::analysis::ZeroDynamicsError;
-    use flexdae_solver::zero_dynamics::named_motion;
     let info = Planar5dof::INFO;
     let mut parameters = info.nominal_parameters.to_vec();
     for name in ["rb3.mass", "rb3.inertia.xx", "rb3.inertia.yy", "rb3.inertia.zz"] {
@@ -110,14 +105,42 @@ fn a_massless_internal_motion_is_named() {
     let robot = Planar5dof::from_parameters(&parameters).unwrap();
     let guess = nalgebra::Vector3::new(0.0, 0.3, 0.0);
     let x = flexdae_solver::initial_state_at_rest(&robot, &robot.output(&guess), &guess).unwrap();
+    (robot, x)
+}
+
+/// An internal motion the elastic equations have no inertia along is named:
+/// on [`massless_third_body`], the one internal motion (the null vector of
+/// `dGamma/dq_a`, here the cross product of its two rows).
+#[test]
+fn a_massless_internal_motion_is_named() {
+    use flexdae_sim::analysis::ZeroDynamicsError;
+    use flexdae_solver::zero_dynamics::named_motion;
+    let (robot, x) = massless_third_body();
     let c = robot.output_jacobian(&x.q_a);
     let row = |i: usize| nalgebra::Vector3::new(c[(i, 0)], c[(i, 1)], c[(i, 2)]);
     let null = row(0).cross(&row(1));
-    let expected = named_motion(null.as_slice(), info.dofs);
+    let expected = named_motion(null.as_slice(), flexdae_planar5dof::Planar5dof::INFO.dofs);
     match zero_dynamics(&robot, &x, &SVector::zeros()) {
         Err(ZeroDynamicsError::RelativeDegree { motion }) => assert_eq!(motion, expected),
         other => panic!("expected the massless motion {expected}, got {other:?}"),
     }
     // with its mass the same robot has zero dynamics
-    assert!(zero_dynamics(&Planar5dof::nominal(), &x, &SVector::zeros()).is_ok());
+    assert!(zero_dynamics(&flexdae_planar5dof::Planar5dof::nominal(), &x, &SVector::zeros()).is_ok());
+}
+
+/// A singular window on a robot whose internal dynamics are degenerate names
+/// the internal motion without inertia and points to BDF 2; on a robot whose
+/// zero dynamics exist, the failure is said as it is.
+#[test]
+fn a_singular_window_on_degenerate_internal_dynamics_is_explained() {
+    use flexdae::ffw::noncausal_failure;
+    let (massless, x) = massless_third_body();
+    let singular = flexdae_inversion::NoncausalError::Singular { t: 1.5 };
+    let message = noncausal_failure(&massless, &x, 4, &singular);
+    assert!(message.starts_with("noncausal: singular Newton matrix of the window near t = 1.500000 s; at the start"), "{message}");
+    assert!(message.contains("along the internal motion -0.167 rb2.ry +1.000 rb3.ry, which keeps the outputs fixed"), "{message}");
+    assert!(message.ends_with("(try BDF 2: on such a robot BDF 4's window can be singular where BDF 2's is not)"), "{message}");
+    assert!(!noncausal_failure(&massless, &x, 2, &singular).contains("try BDF 2"));
+    let nominal = noncausal_failure(&flexdae_planar5dof::Planar5dof::nominal(), &x, 4, &singular);
+    assert_eq!(nominal, "noncausal: singular Newton matrix of the window near t = 1.500000 s");
 }

@@ -314,28 +314,3 @@ fn a_parameter_file_overrides_the_spec_as_an_edited_spec_would() {
     assert_eq!(edited, overridden);
     assert_ne!(edited, nominal);
 }
-
-/// A singular window on a robot whose internal dynamics are degenerate names
-/// the internal motion without inertia and points to BDF 2; on a robot whose
-/// zero dynamics exist, the failure is said as it is.
-#[test]
-fn a_singular_window_on_degenerate_internal_dynamics_is_explained() {
-    use flexdae_model::Model;
-    use flexdae_planar5dof::Planar5dof;
-    let info = Planar5dof::INFO;
-    let mut parameters = info.nominal_parameters.to_vec();
-    for name in ["rb3.mass", "rb3.inertia.xx", "rb3.inertia.yy", "rb3.inertia.zz"] {
-        parameters[info.parameter_index(name).unwrap()] = 0.0;
-    }
-    let massless = Planar5dof::from_parameters(&parameters).unwrap();
-    let guess = nalgebra::Vector3::new(0.0, 0.3, 0.0);
-    let x = flexdae_solver::initial_state_at_rest(&massless, &massless.output(&guess), &guess).unwrap();
-    let singular = flexdae_inversion::NoncausalError::Singular { t: 1.5 };
-    let message = flexdae::ffw::noncausal_failure(&massless, &x, 4, &singular);
-    assert!(message.starts_with("noncausal: singular Newton matrix of the window near t = 1.500000 s; at the start"), "{message}");
-    assert!(message.contains("along the internal motion -0.167 rb2.ry +1.000 rb3.ry, which keeps the outputs fixed"), "{message}");
-    assert!(message.ends_with("(try BDF 2: on such a robot BDF 4's window can be singular where BDF 2's is not)"), "{message}");
-    assert!(!flexdae::ffw::noncausal_failure(&massless, &x, 2, &singular).contains("try BDF 2"));
-    let nominal = flexdae::ffw::noncausal_failure(&Planar5dof::nominal(), &x, 4, &singular);
-    assert_eq!(nominal, "noncausal: singular Newton matrix of the window near t = 1.500000 s");
-}
