@@ -120,7 +120,7 @@ mod tests {
     use super::named_motion;
 
     #[test]
-    fn a_motion_is_named_by_its_dofs_largest_first_positive() {
+    fn a_motion_is_named_by_its_dofs_with_its_largest_entry_as_plus_one() {
         let dofs = ["base.rz", "arm.ry", "arm.rx", "arm.rz"];
         assert_eq!(named_motion(&[-0.5, 1e-9, -0.42, 0.27], &dofs), "+1.000 base.rz +0.840 arm.rx -0.540 arm.rz");
     }
