@@ -97,3 +97,42 @@ fn every_robot_rests_consistently_and_tracks_a_small_move() {
         }
     }
 }
+
+/// A reference whose angles are given a turn away (a roll of `pi - e` read
+/// as `-pi - e`) is the same pose: the rest state and a step toward it are
+/// those of the unturned reference.
+struct TurnedAngles;
+
+impl RobotVisitor for TurnedAngles {
+    type Output = Option<(f64, f64)>;
+
+    fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
+        let angles: Vec<usize> = (0..M).filter(|&i| matches!(R::INFO.outputs[i], "rx" | "ry" | "rz")).collect();
+        if angles.is_empty() {
+            return None;
+        }
+        let guess = SVector::<f64, N>::from_fn(|k, _| if R::INFO.motors.contains(&R::INFO.dofs[k]) { 0.3 } else { 0.0 });
+        let z = robot.output(&guess);
+        let mut turned = z;
+        for &i in &angles {
+            turned[i] += if z[i] < 0.0 { std::f64::consts::TAU } else { -std::f64::consts::TAU };
+        }
+        let x = initial_state_at_rest(&robot, &z, &guess).expect("rest state");
+        let x_turned = initial_state_at_rest(&robot, &turned, &guess).expect("rest state of the turned reference");
+        let mut ffw = Feedforward::new(robot, 0.0005, 2, x, 0.0, Options::default()).expect("solver");
+        let held = ffw.step(&turned).expect("a step to the turned reference");
+        Some(((x_turned.q_a - x.q_a).amax(), (held.state.q_a - x.q_a).amax()))
+    }
+}
+
+#[test]
+fn angle_outputs_a_turn_apart_are_one_pose() {
+    let mut checked = 0;
+    for info in ROBOTS {
+        let Some((rest, step)) = flexdae_robots::visit(info.name, info.nominal_parameters, TurnedAngles).expect("listed").expect("nominal") else { continue };
+        println!("{}: rest states {rest:.1e} apart, held step {step:.1e} from rest", info.name);
+        assert!(rest < 1e-12 && step < 1e-12, "{}: rest {rest:e}, step {step:e}", info.name);
+        checked += 1;
+    }
+    assert!(checked >= 2, "robots with angle outputs: {checked}");
+}

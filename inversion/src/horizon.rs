@@ -221,7 +221,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
     pub fn residual(&self, q: &[SVector<f64, N>]) -> Residual<M> {
         let depth = self.history();
         let mut rows = vec![0.0; self.size()];
-        let mut output_errors: Vec<SVector<f64, M>> = q[..depth].iter().zip(&self.z).map(|(qn, zn)| self.robot.output(qn) - zn).collect();
+        let mut output_errors: Vec<SVector<f64, M>> = q[..depth].iter().zip(&self.z).map(|(qn, zn)| self.roles.wrapped(self.robot.output(qn) - zn)).collect();
         for (first, last, at_start) in self.boundaries() {
             let (rest, boundary_rows) = if at_start { (&self.start, &self.start.stable_rows) } else { (&self.end, &self.end.unstable_rows) };
             if boundary_rows.nrows() > 0 {
@@ -235,7 +235,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
             for (i, &k) in self.roles.elastic().iter().enumerate() {
                 rows[self.row_of(n) + i] = r[k] / self.scales[n][i];
             }
-            output_errors.push(output_error);
+            output_errors.push(self.roles.wrapped(output_error));
         }
         Residual { rows, output_errors }
     }

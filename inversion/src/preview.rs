@@ -333,6 +333,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
                 f[free - n_u + i] = (0..N).map(|c| block[(i, c)] * deviation[c]).sum::<f64>() - target[i];
             }
         }
+        let output_error = self.roles.wrapped(*output_error);
         for i in 0..M {
             f[free + i] = output_error[i];
         }

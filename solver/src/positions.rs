@@ -54,6 +54,8 @@ pub struct RowRoles<const N: usize, const M: usize> {
     pub motor_dof: [usize; M],
     /// The first `N - M` entries are the elastic DOFs, in order.
     pub elastic_dof: [usize; N],
+    /// Which outputs are angles (`rx`, `ry`, `rz`).
+    pub angle_output: [bool; M],
 }
 
 impl<const N: usize, const M: usize> RowRoles<N, M> {
@@ -76,7 +78,20 @@ impl<const N: usize, const M: usize> RowRoles<N, M> {
                 count += 1;
             }
         }
-        (count == N - M).then_some(Self { motor_dof, elastic_dof })
+        let angle_output = std::array::from_fn(|i| matches!(info.outputs.get(i), Some(&("rx" | "ry" | "rz"))));
+        (count == N - M).then_some(Self { motor_dof, elastic_dof, angle_output })
+    }
+
+    /// The output error `Gamma(q_a) - z` with each angle output's taken into
+    /// `[-pi, pi)`: a roll of `pi - 1e-4` and one of `-pi + 1e-4` are one pose
+    /// `2e-4` apart, not `2 pi` (a tool pointing down reads roll near `+-pi`).
+    pub fn wrapped(&self, mut output_error: SVector<f64, M>) -> SVector<f64, M> {
+        for (e, angle) in output_error.iter_mut().zip(self.angle_output) {
+            if angle && e.abs() > std::f64::consts::PI {
+                *e = (*e + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            }
+        }
+        output_error
     }
 
     /// The elastic DOFs, in order.
@@ -275,7 +290,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> StepProblem<'_, R, N, M> {
             }
             (r, output_error, false)
         };
-        Ok((r, cache.equations(self.roles, &r, &output_error), fresh))
+        Ok((r, cache.equations(self.roles, &r, &self.roles.wrapped(output_error)), fresh))
     }
 }
 
