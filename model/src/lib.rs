@@ -145,6 +145,16 @@ pub struct State<const N: usize, const M: usize> {
     pub v_m: SVector<f64, M>,
 }
 
+/// An angle difference taken into `[-pi, pi)`: orientation outputs a turn
+/// apart are one pose.
+pub fn wrap_angle(difference: f64) -> f64 {
+    if difference.abs() > core::f64::consts::PI {
+        (difference + core::f64::consts::PI).rem_euclid(core::f64::consts::TAU) - core::f64::consts::PI
+    } else {
+        difference
+    }
+}
+
 /// Whether every entry is finite: a NaN or infinity makes the sum non-finite,
 /// and only then (or on overflow) are the entries looked at one by one.
 pub fn all_finite<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> bool {
@@ -300,4 +310,20 @@ pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
     /// Centre of mass and frame rotation of body `body` (chain order), or `None`
     /// past the last body.
     fn body_frame(&self, q_a: &SVector<f64, N>, body: usize) -> Option<(Vector3<f64>, Matrix3<f64>)>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap_angle;
+    use core::f64::consts::{PI, TAU};
+
+    #[test]
+    fn angle_differences_a_turn_apart_are_one() {
+        for (difference, wrapped) in [(0.3, 0.3), (-3.0, -3.0), (TAU + 0.1, 0.1), (-TAU - 0.1, -0.1), (1.5 * PI, -0.5 * PI), (-1.5 * PI, 0.5 * PI)] {
+            assert!((wrap_angle(difference) - wrapped).abs() < 1e-15, "{difference}: {}", wrap_angle(difference));
+        }
+        // within a turn a difference is kept as it is, bit for bit
+        assert_eq!(wrap_angle(-PI), -PI);
+        assert_eq!(wrap_angle(3.1), 3.1);
+    }
 }

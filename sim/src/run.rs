@@ -201,7 +201,7 @@ pub fn closed_loop<P: Model<N, M>, const N: usize, const M: usize, const MF: usi
             let held = map.outputs(&tool, false);
             for (i, axis) in positions.iter().enumerate() {
                 if axis.is_none() {
-                    orientation = orientation.max((outputs[i] - held[i]).abs());
+                    orientation = orientation.max(flexdae_model::wrap_angle(outputs[i] - held[i]).abs());
                 }
             }
         }

@@ -19,7 +19,7 @@
 //! residual evaluations per sample even at the floor.
 
 use crate::linalg::Lu;
-use flexdae_model::{Model, NewtonSystem, State, Trig, all_finite};
+use flexdae_model::{Model, NewtonSystem, State, Trig, all_finite, wrap_angle};
 use nalgebra::{SMatrix, SVector};
 
 /// `v = c_v q + b_v` and `a = c_a q + b_a` for the arm and `v_m = c_v q_m + b_vm`
@@ -87,8 +87,8 @@ impl<const N: usize, const M: usize> RowRoles<N, M> {
     /// `2e-4` apart, not `2 pi` (a tool pointing down reads roll near `+-pi`).
     pub fn wrapped(&self, mut output_error: SVector<f64, M>) -> SVector<f64, M> {
         for (e, angle) in output_error.iter_mut().zip(self.angle_output) {
-            if angle && e.abs() > std::f64::consts::PI {
-                *e = (*e + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            if angle {
+                *e = wrap_angle(*e);
             }
         }
         output_error
