@@ -1,7 +1,9 @@
 //! `flexdae ffw`: the feedforward of a sampled reference, CSV in and out.
 
 use crate::robot::resolve;
-use flexdae_inversion::{NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, resolved_order, run_preview, solve_noncausal_reporting};
+use flexdae_inversion::{
+    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, resolved_order, run_preview, solve_noncausal_falling_back,
+};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{ZeroDynamicsError, decoupling, frequency_hz, lost_directions, zero_dynamics};
@@ -192,17 +194,23 @@ pub fn not_minimum_phase<const N: usize, const M: usize, R: Model<N, M>>(robot: 
     ))
 }
 
-/// A noncausal failure as a message: for a singular window matrix on a robot
-/// whose internal dynamics at the start are degenerate (no inertia along some
-/// internal motion), that motion, and BDF 2 to try: on such a robot BDF 4's
-/// window can be singular where BDF 2's is not.
-pub fn noncausal_failure<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x0: &State<N, M>, order: usize, error: &NoncausalError) -> String {
+/// A failure of [`solve_noncausal_falling_back`] at `order` as a message: for
+/// a singular window matrix on a robot whose internal dynamics at the start
+/// are degenerate (no inertia along some internal motion), that motion; and,
+/// where the solve did not fall back to BDF 2 itself, BDF 2 to try.
+pub fn noncausal_failure<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    x0: &State<N, M>,
+    order: usize,
+    may_fall_back: bool,
+    error: &NoncausalError,
+) -> String {
     let mut message = format!("noncausal: {error}");
     if matches!(error, NoncausalError::Singular { .. })
         && let Err(why @ ZeroDynamicsError::RelativeDegree { .. }) = zero_dynamics(robot, x0, &SVector::zeros())
     {
         let _ = write!(message, "; at the start {why}");
-        if order > 2 {
+        if order > A_STABLE_ORDER && !may_fall_back {
             let _ = write!(message, " (try BDF 2: on such a robot BDF {order}'s window can be singular where BDF 2's is not)");
         }
     }
@@ -332,16 +340,19 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
             eprint!("\rnoncausal: Newton iteration {iteration}, step {step:.1e}, {:.1} s ", started.elapsed().as_secs_f64());
         }
     };
-    let solved = solve_noncausal_reporting(robot, request.h, order, z, &x0.q_a, options, &mut progress);
+    // an order chosen here may fall back to BDF 2 (and then a failure is BDF 2's)
+    let may_fall_back = request.order.is_none();
+    let solved = solve_noncausal_falling_back(robot, request.h, order, may_fall_back, z, &x0.q_a, options, &mut progress);
     if terminal {
         eprintln!();
     }
-    let solution = solved.map_err(|e| format!("{}: {}", request.reference.display(), noncausal_failure(robot, x0, order, &e)))?;
+    let (solution, fell_back) = solved.map_err(|e| format!("{}: {}", request.reference.display(), noncausal_failure(robot, x0, order, may_fall_back, &e)))?;
+    let note = fell_back.map_or_else(String::new, |(order, e)| format!("BDF {order}: {e}; so BDF {A_STABLE_ORDER}: "));
     let seconds = started.elapsed().as_secs_f64();
     let warnings = write_solution(request, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
     Ok(format!(
-        "{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window (last step {:.1e}) in {:.3} s, written to {}{warnings}",
+        "{note}{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window (last step {:.1e}) in {:.3} s, written to {}{warnings}",
         solution.t.len(),
         solution.t[0],
         solution.pre_actuation,

@@ -204,7 +204,7 @@ pub fn resolved_order<R: Model<N, M>, const N: usize, const M: usize>(
 }
 
 /// The highest A-stable BDF order.
-const A_STABLE_ORDER: usize = 2;
+pub const A_STABLE_ORDER: usize = 2;
 
 /// The stable-inversion feedforward of the reference `z[k] = Z(k h)`, `k =
 /// 0..`, for a robot resting before and after it (its rest states on the
@@ -218,6 +218,33 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     options: &NoncausalOptions,
 ) -> Result<NoncausalSolution<N, M>, NoncausalError> {
     solve_noncausal_reporting(robot, h, order, z, guess, options, &mut |_, _| {})
+}
+
+/// [`solve_noncausal_reporting`] at `order`, and, when that order was chosen
+/// for the user ([`resolved_order`]), is above BDF 2 and its window's Newton
+/// matrix is singular, again at BDF 2, with the first failure. On two robots
+/// imported from URDFs BDF 4's window was singular at its end where BDF 2's
+/// solved: a Panda whose unstable zero (+15 500 1/s, `|h s|` = 7.8 at 0.5 ms)
+/// BDF 4 keeps as a root of 1.28 (BDF 2 tracked within 0.0014 mm), and a Z1
+/// whose internal dynamics have a motion without inertia.
+#[allow(clippy::too_many_arguments)] // the solve's own arguments and whether it may fall back
+pub fn solve_noncausal_falling_back<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    h: f64,
+    order: usize,
+    may_fall_back: bool,
+    z: &[SVector<f64, M>],
+    guess: &SVector<f64, N>,
+    options: &NoncausalOptions,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<(NoncausalSolution<N, M>, Option<(usize, NoncausalError)>), NoncausalError> {
+    match solve_noncausal_reporting(robot, h, order, z, guess, options, progress) {
+        Err(error @ NoncausalError::Singular { .. }) if may_fall_back && order > A_STABLE_ORDER => {
+            let solution = solve_noncausal_reporting(robot, h, A_STABLE_ORDER, z, guess, options, progress)?;
+            Ok((solution, Some((order, error))))
+        }
+        solved => solved.map(|solution| (solution, None)),
+    }
 }
 
 /// [`solve_noncausal`], calling `progress(iteration, step)` after each Newton

@@ -5,7 +5,7 @@
 mod support;
 
 use flexdae_inversion::boundary::BoundaryError;
-use flexdae_inversion::{NoncausalError, NoncausalOptions, resolved_order, solve_noncausal, solve_noncausal_reporting};
+use flexdae_inversion::{NoncausalError, NoncausalOptions, resolved_order, solve_noncausal, solve_noncausal_falling_back, solve_noncausal_reporting};
 use flexdae_model::{Model, State};
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
@@ -119,4 +119,20 @@ fn an_order_that_makes_a_decaying_mode_grow_is_refused_and_bdf2_taken() {
     let (position, orientation) = (errors.fixed_rows::<3>(0).amax(), errors.fixed_rows::<3>(3).amax());
     println!("BDF 2 at 1 ms, T_pre {:.4} s: path error {position:.3e} m, orientation error {orientation:.3e} rad", solution.pre_actuation);
     assert!(position < 1e-5 && orientation < 1e-5, "{position:.3e} m, {orientation:.3e} rad");
+}
+
+/// Where BDF 4's window solves, the solve that may fall back to BDF 2 gives
+/// BDF 4's solution bit for bit and says it did not fall back. (The fall-back
+/// itself was tried on robots not in the repository: see the README.)
+#[test]
+fn the_fall_back_to_bdf_2_is_taken_only_for_a_singular_window() {
+    let robot = Spatial3r::nominal();
+    let guess = guess();
+    let (z, _) = reference(&robot, &guess);
+    let options = NoncausalOptions::default();
+    let direct = solve_noncausal(&robot, H, 4, &z, &guess, &options).unwrap();
+    let (solution, fell_back) = solve_noncausal_falling_back(&robot, H, 4, true, &z, &guess, &options, &mut |_, _| {}).unwrap();
+    assert!(fell_back.is_none());
+    assert_eq!(solution.u, direct.u);
+    assert_eq!(solution.states, direct.states);
 }

@@ -5,7 +5,7 @@
 //! `FlexdaeError` with the command line's messages.
 
 use flexdae::robot::{Resolved, resolve};
-use flexdae_inversion::{NoncausalOptions, resolved_order, run_preview, solve_noncausal};
+use flexdae_inversion::{NoncausalOptions, resolved_order, run_preview, solve_noncausal_falling_back};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::identification::{IdentifyOptions, MotorData, identify};
@@ -160,9 +160,10 @@ impl RobotVisitor for Feedforward {
         };
         match (self.noncausal, self.preview) {
             (Some(options), _) => {
-                let order = inversion_order()?;
-                let solution =
-                    solve_noncausal(&robot, self.h, order, &z, &x0.q_a, &options).map_err(|e| flexdae::ffw::noncausal_failure(&robot, &x0, order, &e))?;
+                // an order chosen here may fall back to BDF 2 (and then a failure is BDF 2's)
+                let (order, may_fall_back) = (inversion_order()?, self.order.is_none());
+                let (solution, _) = solve_noncausal_falling_back(&robot, self.h, order, may_fall_back, &z, &x0.q_a, &options, &mut |_, _| {})
+                    .map_err(|e| flexdae::ffw::noncausal_failure(&robot, &x0, order, may_fall_back, &e))?;
                 Ok(trajectory(&solution.t, &solution.u, &solution.states))
             }
             (None, Some(look_ahead)) => {
