@@ -145,8 +145,8 @@ pub struct State<const N: usize, const M: usize> {
     pub v_m: SVector<f64, M>,
 }
 
-/// An angle difference taken into `[-pi, pi)`: orientation outputs a turn
-/// apart are one pose.
+/// An angle difference of more than half a turn taken the short way, into
+/// `[-pi, pi]`: orientation outputs a turn apart are one pose.
 pub fn wrap_angle(difference: f64) -> f64 {
     if difference.abs() > core::f64::consts::PI {
         (difference + core::f64::consts::PI).rem_euclid(core::f64::consts::TAU) - core::f64::consts::PI

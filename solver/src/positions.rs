@@ -82,8 +82,8 @@ impl<const N: usize, const M: usize> RowRoles<N, M> {
         (count == N - M).then_some(Self { motor_dof, elastic_dof, angle_output })
     }
 
-    /// The output error `Gamma(q_a) - z` with each angle output's taken into
-    /// `[-pi, pi)`: a roll of `pi - 1e-4` and one of `-pi + 1e-4` are one pose
+    /// The output error `Gamma(q_a) - z` with each angle output's taken the
+    /// short way round ([`wrap_angle`]): a roll of `pi - 1e-4` and one of `-pi + 1e-4` are one pose
     /// `2e-4` apart, not `2 pi` (a tool pointing down reads roll near `+-pi`).
     pub fn wrapped(&self, mut output_error: SVector<f64, M>) -> SVector<f64, M> {
         for (e, angle) in output_error.iter_mut().zip(self.angle_output) {
