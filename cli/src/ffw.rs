@@ -351,8 +351,14 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     let seconds = started.elapsed().as_secs_f64();
     let warnings = write_solution(request, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
+    let damped = if solution.damped_zeros.is_empty() {
+        String::new()
+    } else {
+        let list: Vec<String> = solution.damped_zeros.iter().map(|r| format!("{r:+.0}")).collect();
+        format!("; unstable zeros too fast for h, damped by the BDF: [{}] 1/s", list.join(", "))
+    };
     Ok(format!(
-        "{note}{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s), {} Newton iterations over the window (last step {:.1e}) in {:.3} s, written to {}{warnings}",
+        "{note}{} samples from t = {:.4} s (pre-actuation {:.4} s, post-actuation {:.4} s; unstable zero dynamics [{}] 1/s{damped}), {} Newton iterations over the window (last step {:.1e}) in {:.3} s, written to {}{warnings}",
         solution.t.len(),
         solution.t[0],
         solution.pre_actuation,

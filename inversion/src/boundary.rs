@@ -40,6 +40,22 @@ pub enum BoundaryError {
         /// Frequencies of the modes, Hz, ascending.
         frequencies_hz: Vec<f64>,
     },
+    /// The BDF represents an unstable zero neither as growing about as fast
+    /// ([`RESOLVED`]) nor as a fast-decaying mode (its root well inside the
+    /// unit circle, [`DAMPED`]): for a real zero, `h s` between about 2.2 and
+    /// 4.3 for BDF 2 and 3.2 and 12.3 for BDF 4, where its root is negative and
+    /// close to the unit circle. Found on an imported Panda near a kinematic
+    /// singularity (+15 500 1/s at h = 0.5 ms).
+    UnresolvedZero {
+        /// The BDF order.
+        order: usize,
+        /// The sample time, s.
+        h: f64,
+        /// Growth rates `Re s` of the zeros, 1/s, ascending.
+        rates: Vec<f64>,
+        /// Their roots' largest `|h s|`.
+        largest_hs: f64,
+    },
 }
 
 impl std::fmt::Display for BoundaryError {
@@ -56,6 +72,16 @@ impl std::fmt::Display for BoundaryError {
                      region): choose a lower order (BDF 1-2 have none) or a smaller h",
                     list.len(),
                     list.join(", ")
+                )
+            }
+            Self::UnresolvedZero { order, h, rates, largest_hs } => {
+                let list: Vec<String> = rates.iter().map(|v| format!("{v:+.0}")).collect();
+                write!(
+                    f,
+                    "BDF {order} at h = {h} s does not resolve the unstable zero(s) at [{}] 1/s (|h s| up to {largest_hs:.2}): its root \
+                     lies near the unit circle; a sample time below {:.2e} s resolves them",
+                    list.join(", "),
+                    RESOLVED_HS / rates.iter().fold(0.0_f64, |m, r| m.max(*r)),
                 )
             }
         }
@@ -86,6 +112,8 @@ pub(crate) struct RestBoundary<const N: usize> {
     pub unstable_rates: Vec<f64>,
     /// Decay rates `-ln|zeta| / h` (1/s) of the stable principal roots, ascending.
     pub stable_rates: Vec<f64>,
+    /// Unstable zeros too fast for the sample time, damped by the BDF ([`Roots::damped_zeros`]).
+    pub damped_zeros: Vec<f64>,
 }
 
 /// The exact derivatives of the arm residual at a state, `dr/da_a = M_a`,
@@ -156,6 +184,76 @@ fn row_basis(p: &DMatrix<f64>) -> DMatrix<f64> {
     DMatrix::from_fn(kept.len(), p.ncols(), |i, j| v_t[(kept[i], j)])
 }
 
+/// The elastic rows linearised at a rest state with the output held, as the
+/// recurrence of the internal steps: the pieces of [`RestBoundary`] before
+/// its split.
+struct Recurrence {
+    basis: DMatrix<f64>,
+    recurrence: Vec<DMatrix<f64>>,
+    reference_input: Vec<DMatrix<f64>>,
+    phi: DMatrix<f64>,
+}
+
+impl Recurrence {
+    fn at_rest<const N: usize, const M: usize, R: Model<N, M>>(
+        robot: &R,
+        roles: &RowRoles<N, M>,
+        x: &State<N, M>,
+        h: f64,
+        alpha: &[f64],
+        beta: &[f64],
+    ) -> Result<Self, BoundaryError> {
+        let (free, depth) = (N - M, beta.len() - 1);
+        if free == 0 {
+            return Ok(Self { basis: DMatrix::zeros(N, 0), recurrence: Vec::new(), reference_input: Vec::new(), phi: DMatrix::zeros(0, 0) });
+        }
+        let dz_dq_a = robot.output_jacobian(&x.q_a);
+        let c = DMatrix::from_fn(M, N, |i, j| dz_dq_a[(i, j)]);
+        let basis = null_space(&c, free).ok_or(BoundaryError::OutputRank)?;
+        let slopes = Slopes::at(robot, x, &SVector::zeros());
+        // the elastic rows of each B_i, and the reference's way in: dq = T eta + C^+ dz
+        let elastic_rows = |i: usize| {
+            let b = slopes.block(beta[i] / (h * h), alpha.get(i).copied().unwrap_or(0.0) / h, i == 0);
+            DMatrix::from_fn(free, N, |r, col| b[(roles.elastic()[r], col)])
+        };
+        let c_plus = c.transpose() * (&c * c.transpose()).try_inverse().ok_or(BoundaryError::OutputRank)?;
+        let recurrence: Vec<DMatrix<f64>> = (0..=depth).map(|i| elastic_rows(i) * &basis).collect();
+        let reference_input: Vec<DMatrix<f64>> = (0..=depth).map(|i| elastic_rows(i) * &c_plus).collect();
+        let lead = recurrence[0].clone().lu();
+        let dim = depth * free;
+        let mut phi = DMatrix::zeros(dim, dim);
+        for (i, r_i) in recurrence.iter().enumerate().skip(1) {
+            let block = lead.solve(r_i).ok_or(BoundaryError::Decoupling)?;
+            phi.view_mut((0, (i - 1) * free), (free, free)).copy_from(&(-block));
+        }
+        for r in free..dim {
+            phi[(r, r - free)] = 1.0;
+        }
+        Ok(Self { basis, recurrence, reference_input, phi })
+    }
+
+    fn roots(&self, h: f64, alpha: &[f64]) -> Result<Roots, BoundaryError> {
+        if self.phi.nrows() == 0 {
+            return Ok(Roots::default());
+        }
+        roots(&self.phi, h, alpha, self.basis.ncols())
+    }
+}
+
+/// The classified roots of the internal dynamics at the rest state `x`
+/// (what [`RestBoundary::at_rest`] checks, without its split): to follow
+/// them along a path.
+pub(crate) fn roots_at_rest<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    roles: &RowRoles<N, M>,
+    x: &State<N, M>,
+    h: f64,
+    alpha: &[f64],
+    beta: &[f64],
+) -> Result<Roots, BoundaryError> {
+    Recurrence::at_rest(robot, roles, x, h, alpha, beta)?.roots(h, alpha)
+}
+
 impl<const N: usize> RestBoundary<N> {
     /// The boundary rows at the rest state `x`, for the BDF
     /// weights `alpha` (positions to velocities, `k + 1` entries) and `beta`
@@ -168,68 +266,31 @@ impl<const N: usize> RestBoundary<N> {
         alpha: &[f64],
         beta: &[f64],
     ) -> Result<Self, BoundaryError> {
-        let free = N - M;
-        let depth = beta.len() - 1;
-        let dim = depth * free;
-        let slopes = Slopes::at(robot, x, &SVector::zeros());
-        let dz_dq_a = robot.output_jacobian(&x.q_a);
-        let c = DMatrix::from_fn(M, N, |i, j| dz_dq_a[(i, j)]);
-        let basis = if free == 0 { DMatrix::zeros(N, 0) } else { null_space(&c, free).ok_or(BoundaryError::OutputRank)? };
-        let q_rest = x.q_a;
-        if free == 0 {
-            let empty = DMatrix::zeros(0, 0);
-            return Ok(Self {
-                q_rest,
-                basis,
-                recurrence: Vec::new(),
-                reference_input: Vec::new(),
-                phi: empty.clone(),
-                stable_rows: empty.clone(),
-                unstable_rows: empty,
-                unstable_rates: Vec::new(),
-                stable_rates: Vec::new(),
-            });
-        }
-        // the elastic rows of each B_i, and the reference's way in: dq = T eta + C^+ dz
-        let elastic_rows = |i: usize| {
-            let b = slopes.block(beta[i] / (h * h), alpha.get(i).copied().unwrap_or(0.0) / h, i == 0);
-            DMatrix::from_fn(free, N, |r, col| b[(roles.elastic()[r], col)])
-        };
-        let c_plus = c.transpose() * (&c * c.transpose()).try_inverse().ok_or(BoundaryError::OutputRank)?;
-        let recurrence: Vec<DMatrix<f64>> = (0..=depth).map(|i| elastic_rows(i) * &basis).collect();
-        let reference_input: Vec<DMatrix<f64>> = (0..=depth).map(|i| elastic_rows(i) * &c_plus).collect();
-        let lead = recurrence[0].clone().lu();
-        let mut phi = DMatrix::zeros(dim, dim);
-        for (i, r_i) in recurrence.iter().enumerate().skip(1) {
-            let block = lead.solve(r_i).ok_or(BoundaryError::Decoupling)?;
-            phi.view_mut((0, (i - 1) * free), (free, free)).copy_from(&(-block));
-        }
-        for r in free..dim {
-            phi[(r, r - free)] = 1.0;
-        }
-        let (unstable_rates, stable_rates) = rates(&phi, h, alpha, free)?;
-        let identity = DMatrix::identity(dim, dim);
-        let cayley = (&phi + &identity) * (&phi - &identity).try_inverse().ok_or(BoundaryError::Dichotomy)?;
-        let s = sign(cayley).ok_or(BoundaryError::Dichotomy)?;
-        let unstable_projector = (&identity + &s) / 2.0;
-        let stable_projector = (&identity - &s) / 2.0;
-        Ok(Self {
-            q_rest,
-            basis,
-            recurrence,
-            reference_input,
-            phi,
-            stable_rows: row_basis(&stable_projector),
-            unstable_rows: row_basis(&unstable_projector),
-            unstable_rates,
-            stable_rates,
-        })
+        let recurrence = Recurrence::at_rest(robot, roles, x, h, alpha, beta)?;
+        let Roots { unstable_rates, stable_rates, damped_zeros } = recurrence.roots(h, alpha)?;
+        let Recurrence { basis, recurrence, reference_input, phi } = recurrence;
+        let (stable_rows, unstable_rows) = split_rows(&phi)?;
+        Ok(Self { q_rest: x.q_a, basis, recurrence, reference_input, phi, stable_rows, unstable_rows, unstable_rates, stable_rates, damped_zeros })
     }
 
     /// Number of unstable roots.
     pub fn unstable(&self) -> usize {
         self.unstable_rows.nrows()
     }
+}
+
+/// Rows pinning the stable and the unstable part of the history under the
+/// companion matrix `phi`, from the spectral projectors of the sign
+/// function of its Cayley transform (empty without internal dynamics).
+fn split_rows(phi: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), BoundaryError> {
+    let dim = phi.nrows();
+    if dim == 0 {
+        return Ok((DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)));
+    }
+    let identity = DMatrix::identity(dim, dim);
+    let cayley = (phi + &identity) * (phi - &identity).try_inverse().ok_or(BoundaryError::Dichotomy)?;
+    let s = sign(cayley).ok_or(BoundaryError::Dichotomy)?;
+    Ok((row_basis(&((&identity - &s) / 2.0)), row_basis(&((&identity + &s) / 2.0))))
 }
 
 /// The continuous eigenvalue `s` that the BDF root `zeta` stands for: both
@@ -242,34 +303,97 @@ fn continuous_eigenvalue(zeta: Complex<f64>, alpha: &[f64], h: f64) -> Complex<f
     sum / h
 }
 
-/// Growth rates of the roots outside the unit circle, and decay rates of the
-/// `2 f` slowest roots inside (the principal ones; the BDF's parasitic roots
-/// decay within a few samples), both ascending. A growing root whose mode
-/// decays in continuous time (`Re s < 0`) is the BDF's artefact: an error.
-fn rates(phi: &DMatrix<f64>, h: f64, alpha: &[f64], free: usize) -> Result<(Vec<f64>, Vec<f64>), BoundaryError> {
+/// A growing root keeps at least this share of its zero's growth per
+/// sample, `ln|zeta| >= RESOLVED h Re s`, where the BDF resolves the zero
+/// (BDF 2 and 4 keep more than all of it up to `|h s|` = 1). Past that, as
+/// `|h s|` grows, the root heads for the unit circle, crosses it (at `h s` =
+/// 4 for BDF 2, 10.7 for BDF 4), and the window has no split there.
+const RESOLVED: f64 = 0.5;
+
+/// `|h s|` at which the error message says a zero `s` is resolved (BDF 1-6
+/// within 0.1 of `e^{h s}` in logarithm).
+const RESOLVED_HS: f64 = 0.5;
+
+/// Largest modulus of a damped zero's root: its mode dies by 1e-3 within 66
+/// samples, and the window's split keeps a margin from the unit circle (BDF
+/// 2 damps a real zero so from `h s` = 4.5 on; industrial6's 360 Hz pair at
+/// 1 ms to 0.76).
+const DAMPED: f64 = 0.9;
+
+/// What the BDF makes of the internal dynamics at a rest state.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Roots {
+    /// Growth rates `ln|zeta| / h` (1/s) of the roots outside the unit circle, ascending.
+    pub unstable_rates: Vec<f64>,
+    /// Decay rates of the `2 f` slowest roots inside (the principal ones; the
+    /// BDF's parasitic roots decay within a few samples), ascending.
+    pub stable_rates: Vec<f64>,
+    /// Growth rates `Re s` (1/s) of unstable zeros too fast for the sample
+    /// time, whose roots the BDF puts well inside the unit circle: the window
+    /// treats them as decaying, without pre-actuation. Ascending.
+    pub damped_zeros: Vec<f64>,
+}
+
+/// The roots of the recurrence with companion matrix `phi` (BDF weights
+/// `alpha`, sample time `h`, `free` internal coordinates), classified. Errors:
+/// a growing root whose mode decays in continuous time (`Re s < 0`, the
+/// BDF's artefact), and an unstable zero the BDF neither resolves nor damps.
+fn roots(phi: &DMatrix<f64>, h: f64, alpha: &[f64], free: usize) -> Result<Roots, BoundaryError> {
     let schur = nalgebra::Schur::try_new(phi.clone(), f64::EPSILON, 100_000).ok_or(BoundaryError::Dichotomy)?;
     let roots = schur.complex_eigenvalues();
     let logs: Vec<f64> = roots.iter().map(|zeta| zeta.norm().ln() / h).collect();
     if logs.iter().any(|r| r.abs() * h < 1e-9) {
         return Err(BoundaryError::Dichotomy);
     }
-    let mut spurious: Vec<f64> = roots
-        .iter()
-        .filter(|zeta| zeta.norm() > 1.0 && zeta.im >= 0.0)
-        .map(|zeta| continuous_eigenvalue(*zeta, alpha, h))
-        .filter(|s| s.re < 0.0)
-        .map(|s| s.im.abs() / (2.0 * std::f64::consts::PI))
-        .collect();
+    let order = alpha.len() - 1;
+    let zeros: Vec<(Complex<f64>, Complex<f64>)> =
+        roots.iter().filter(|zeta| zeta.im >= 0.0).map(|zeta| (*zeta, continuous_eigenvalue(*zeta, alpha, h))).collect();
+    let mut spurious: Vec<f64> =
+        zeros.iter().filter(|(zeta, s)| zeta.norm() > 1.0 && s.re < 0.0).map(|(_, s)| s.im.abs() / (2.0 * std::f64::consts::PI)).collect();
     if !spurious.is_empty() {
         spurious.sort_by(f64::total_cmp);
-        return Err(BoundaryError::Unresolved { order: alpha.len() - 1, h, frequencies_hz: spurious });
+        return Err(BoundaryError::Unresolved { order, h, frequencies_hz: spurious });
+    }
+    let (mut damped_zeros, mut unresolved, mut largest_hs) = (Vec::new(), Vec::new(), 0.0_f64);
+    for (principal, s) in principal_roots(&zeros, h) {
+        if principal.norm().ln() >= RESOLVED * h * s.re {
+            continue;
+        }
+        if principal.norm() <= DAMPED {
+            damped_zeros.push(s.re);
+        } else {
+            unresolved.push(s.re);
+            largest_hs = largest_hs.max((s * h).norm());
+        }
+    }
+    if !unresolved.is_empty() {
+        unresolved.sort_by(f64::total_cmp);
+        return Err(BoundaryError::UnresolvedZero { order, h, rates: unresolved, largest_hs });
     }
     let mut unstable: Vec<f64> = logs.iter().copied().filter(|r| *r > 0.0).collect();
     let mut stable: Vec<f64> = logs.iter().filter(|r| **r < 0.0).map(|r| -r).collect();
     unstable.sort_by(f64::total_cmp);
     stable.sort_by(f64::total_cmp);
     stable.truncate((2 * free).saturating_sub(unstable.len()));
-    Ok((unstable, stable))
+    damped_zeros.sort_by(f64::total_cmp);
+    Ok(Roots { unstable_rates: unstable, stable_rates: stable, damped_zeros })
+}
+
+/// Each unstable zero `s` (`Re s > 0`) of `(root, s)` pairs with its
+/// principal root: BDF `k` gives every zero `k` roots, and the principal one
+/// is the largest (the parasitic ones decay within a few samples).
+fn principal_roots(zeros: &[(Complex<f64>, Complex<f64>)], h: f64) -> Vec<(Complex<f64>, Complex<f64>)> {
+    let mut principal: Vec<(Complex<f64>, Complex<f64>)> = Vec::new();
+    for &(zeta, s) in zeros.iter().filter(|(_, s)| s.re > 0.0) {
+        // the roots of one zero map back to it up to rounding of about 1e-10 |s| (or of 1 / h)
+        let same = |other: &Complex<f64>| (other - s).norm() <= 1e-6 * s.norm().max(1.0 / h);
+        match principal.iter_mut().find(|(_, other)| same(other)) {
+            Some(entry) if zeta.norm() > entry.0.norm() => entry.0 = zeta,
+            Some(_) => {}
+            None => principal.push((zeta, s)),
+        }
+    }
+    principal
 }
 
 #[cfg(test)]
@@ -299,6 +423,42 @@ mod tests {
                 assert!(nearest < 1e-6, "BDF {order}: root {zeta} stands for {s}, {nearest:.1e} from the nearest pole");
             }
         }
+    }
+
+    /// The companion matrix of BDF `order`'s recurrence for `eta'' = s^2 eta`
+    /// (zeros `+s` and `-s`), both derivatives BDF differences.
+    fn saddle(s: f64, h: f64, order: usize) -> (DMatrix<f64>, Vec<f64>) {
+        let (alpha, beta) = crate::weights(order);
+        let depth = beta.len() - 1;
+        let lead = beta[0] / (h * h) - s * s;
+        let mut phi = DMatrix::zeros(depth, depth);
+        for i in 1..=depth {
+            phi[(0, i - 1)] = -beta[i] / (h * h) / lead;
+        }
+        for r in 1..depth {
+            phi[(r, r - 1)] = 1.0;
+        }
+        (phi, alpha)
+    }
+
+    /// A zero well resolved grows at its own rate; at `h s` = 7.76 (an
+    /// imported Panda's at 0.5 ms) BDF 4's root is -1.28 and refused, while
+    /// BDF 2 damps it (root -0.48); at `h s` = 3 BDF 2's root is -1.55, refused.
+    #[test]
+    fn an_unstable_zero_is_resolved_damped_or_refused_by_its_h_s() {
+        let (s, h) = (15_512.0, 0.0005);
+        let (phi, alpha) = saddle(s, h / 100.0, 4);
+        let resolved = roots(&phi, h / 100.0, &alpha, 1).unwrap();
+        assert_eq!((resolved.unstable_rates.len(), resolved.damped_zeros.len()), (1, 0));
+        assert!((resolved.unstable_rates[0] - s).abs() < 1e-3 * s, "{:?}", resolved.unstable_rates);
+        let (phi, alpha) = saddle(s, h, 4);
+        let Err(BoundaryError::UnresolvedZero { order: 4, rates, largest_hs, .. }) = roots(&phi, h, &alpha, 1) else { panic!("BDF 4 at h s = 7.76") };
+        assert!((rates[0] - s).abs() < 1e-6 * s && (largest_hs - s * h).abs() < 1e-6, "{rates:?}, {largest_hs}");
+        let (phi, alpha) = saddle(s, h, 2);
+        let damped = roots(&phi, h, &alpha, 1).unwrap();
+        assert!(damped.unstable_rates.is_empty() && damped.damped_zeros.len() == 1 && (damped.damped_zeros[0] - s).abs() < 1e-6 * s, "{damped:?}");
+        let (phi, alpha) = saddle(s, 3.0 / s, 2);
+        assert!(matches!(roots(&phi, 3.0 / s, &alpha, 1), Err(BoundaryError::UnresolvedZero { order: 2, .. })));
     }
 
     #[test]

@@ -66,6 +66,9 @@ pub struct NoncausalSolution<const N: usize, const M: usize> {
     pub post_actuation: f64,
     /// Unstable zero-dynamics growth rates at the start rest state (1/s).
     pub unstable_rates: Vec<f64>,
+    /// Unstable zeros at the start too fast for the sample time (`Re s`,
+    /// 1/s), which the BDF damps: solved as decaying, without pre-actuation.
+    pub damped_zeros: Vec<f64>,
     /// Newton iterations over the whole window.
     pub iterations: usize,
     /// The largest position change of the last Newton iteration (rad or m):
@@ -90,6 +93,15 @@ pub enum NoncausalError {
         start: usize,
         /// At the end.
         end: usize,
+    },
+    /// The window failed, and at a rest state on the path (of the start
+    /// guess) the internal dynamics have no split like the start's: a zero
+    /// outgrows what the BDF resolves, or the number of unstable roots changes.
+    AlongPath {
+        /// Time on the path, s.
+        t: f64,
+        /// What the rest state there has.
+        cause: PathCause,
     },
     /// The Newton matrix of the window is singular.
     Singular {
@@ -119,6 +131,7 @@ impl fmt::Display for NoncausalError {
             Self::UnstableCount { start, end } => {
                 write!(f, "the zero dynamics have {start} unstable roots at the start and {end} at the end: no stable inversion between them")
             }
+            Self::AlongPath { t, cause } => write!(f, "at t = {t:.4} s on the path (its rest state): {cause}"),
             Self::Singular { t } => write!(f, "singular Newton matrix of the window near t = {t:.6} s"),
             Self::NotConverged { iterations, step } => {
                 write!(f, "Newton did not converge in {iterations} iterations over the window (last step {step:.3e})")
@@ -129,6 +142,40 @@ impl fmt::Display for NoncausalError {
 }
 
 impl std::error::Error for NoncausalError {}
+
+/// Why a rest state along the path has no split like the start's.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PathCause {
+    /// Its boundary conditions cannot be set up.
+    Boundary(BoundaryError),
+    /// It has another number of unstable roots than the start.
+    UnstableCount {
+        /// At the start.
+        start: usize,
+        /// There.
+        here: usize,
+        /// Their growth rates there, 1/s.
+        rates: Vec<f64>,
+    },
+}
+
+impl fmt::Display for PathCause {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Boundary(e) => write!(f, "{e}"),
+            Self::UnstableCount { start, here, rates } => {
+                let list: Vec<String> = rates.iter().map(|r| format!("{r:.1}")).collect();
+                write!(
+                    f,
+                    "the zero dynamics have {here} unstable root(s) ([{}] 1/s) against {start} at the start: they change along the \
+                     path (a zero crosses the imaginary axis, or passes through infinity where the decoupling is singular), so \
+                     the window has no one split into a stable and an unstable part",
+                    list.join(", ")
+                )
+            }
+        }
+    }
+}
 
 /// Iterations of a nonlinear gearbox's motor row per sample.
 const MOTOR_ITERATIONS: usize = 8;
@@ -174,8 +221,9 @@ fn samples(seconds: f64, h: f64) -> usize {
 
 /// The BDF order for stable inversion at the rest state `x`:
 /// `highest`, unless its discretisation of the internal dynamics makes a
-/// decaying mode grow ([`BoundaryError::Unresolved`]); then BDF 2, which is
-/// A-stable and never does, with the error of `highest`. (BDF 3 is not
+/// decaying mode grow ([`BoundaryError::Unresolved`]) or misses an unstable
+/// zero ([`BoundaryError::UnresolvedZero`]); then BDF 2, which is A-stable
+/// and damps a zero beyond `|h s|` of about 5, with the error of `highest`. (BDF 3 is not
 /// A-stable either, and an order that only just resolves the internal
 /// dynamics leaves lightly damped roots near the unit circle, which slow the
 /// window's Newton iteration down to its rounding.)
@@ -195,7 +243,7 @@ pub fn resolved_order<R: Model<N, M>, const N: usize, const M: usize>(
     };
     match boundary(highest) {
         Ok(_) => Ok((highest, None)),
-        Err(e @ BoundaryError::Unresolved { .. }) if highest > A_STABLE_ORDER => {
+        Err(e @ (BoundaryError::Unresolved { .. } | BoundaryError::UnresolvedZero { .. })) if highest > A_STABLE_ORDER => {
             boundary(A_STABLE_ORDER).map_err(NoncausalError::Boundary)?;
             Ok((A_STABLE_ORDER, Some(e)))
         }
@@ -222,11 +270,11 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
 
 /// [`solve_noncausal_reporting`] at `order`, and, when that order was chosen
 /// for the user ([`resolved_order`]), is above BDF 2 and its window's Newton
-/// matrix is singular, again at BDF 2, with the first failure. On two robots
-/// imported from URDFs BDF 4's window was singular at its end where BDF 2's
-/// solved: a Panda whose unstable zero (+15 500 1/s, `|h s|` = 7.8 at 0.5 ms)
-/// BDF 4 keeps as a root of 1.28 (BDF 2 tracked within 0.0014 mm), and a Z1
-/// whose internal dynamics have a motion without inertia.
+/// matrix is singular or a rest state on the path does not split like the
+/// start's ([`NoncausalError::AlongPath`]), again at BDF 2, with the first
+/// failure. On a Z1 imported from its URDF, whose internal dynamics have a
+/// motion without inertia, BDF 4's window was singular at its end where
+/// BDF 2's solved.
 #[allow(clippy::too_many_arguments)] // the solve's own arguments and whether it may fall back
 pub fn solve_noncausal_falling_back<R: Model<N, M>, const N: usize, const M: usize>(
     robot: &R,
@@ -239,7 +287,7 @@ pub fn solve_noncausal_falling_back<R: Model<N, M>, const N: usize, const M: usi
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<(NoncausalSolution<N, M>, Option<(usize, NoncausalError)>), NoncausalError> {
     match solve_noncausal_reporting(robot, h, order, z, guess, options, progress) {
-        Err(error @ NoncausalError::Singular { .. }) if may_fall_back && order > A_STABLE_ORDER => {
+        Err(error @ (NoncausalError::Singular { .. } | NoncausalError::AlongPath { .. })) if may_fall_back && order > A_STABLE_ORDER => {
             let solution = solve_noncausal_reporting(robot, h, A_STABLE_ORDER, z, guess, options, progress)?;
             Ok((solution, Some((order, error))))
         }
@@ -301,12 +349,17 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
     // window samples: history (the last of which is t = -T_pre), pre, path, post
     let held_start = depth - 1 + n_pre;
     let window: Vec<SVector<f64, M>> = (0..held_start).map(|_| z[0]).chain(z.iter().copied()).chain((0..n_post).map(|_| z[z.len() - 1])).collect();
-    let unstable_rates = start.unstable_rates.clone();
+    let rates = (start.unstable_rates.clone(), start.damped_zeros.clone());
     let t0 = 0.0 - n_pre as f64 * h; // not -0.0 without pre-actuation
     let mut horizon =
         Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0, slope_stride: SLOPE_STRIDE };
-    let (q, convergence) = solve_positions(&mut horizon, &first, options.max_iterations, progress)?;
-    complete(&horizon, &q, &first, (t0, n_pre as f64 * h, n_post as f64 * h), unstable_rates, convergence)
+    let rests = rest_states_along(&horizon, &first);
+    let guess = quasi_static_guess(horizon.z.len(), &first, &rests);
+    let (q, convergence) = solve_positions(&mut horizon, guess, options.max_iterations, progress).map_err(|failure| match failure {
+        NoncausalError::Singular { .. } | NoncausalError::NotConverged { .. } | NoncausalError::NotFinite { .. } => explained(&horizon, &rests, failure),
+        other => other,
+    })?;
+    complete(&horizon, &q, &first, (t0, n_pre as f64 * h, n_post as f64 * h), rates, convergence)
 }
 
 /// How the window's Newton iteration ended.
@@ -315,28 +368,79 @@ struct Convergence {
     last_step: f64,
 }
 
-/// Newton over the window from the quasi-static guess: the rest state of
-/// every sample's reference.
-fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
-    horizon: &mut Horizon<'_, R, N, M>,
-    first: &State<N, M>,
-    max_iterations: usize,
-    progress: &mut dyn FnMut(usize, f64),
-) -> Result<(Vec<SVector<f64, N>>, Convergence), NoncausalError> {
-    // rest states every GUESS_STRIDE samples (and the last), linear in between
+/// The rest state of the window's reference every [`GUESS_STRIDE`] samples
+/// and at the last, each solved from the one before (`None` where there is
+/// none near it: a fast pass through a singular-looking region).
+fn rest_states_along<R: Model<N, M>, const N: usize, const M: usize>(horizon: &Horizon<'_, R, N, M>, first: &State<N, M>) -> Vec<(usize, Option<State<N, M>>)> {
     let last = horizon.z.len() - 1;
-    let mut q = vec![first.q_a; horizon.z.len()];
+    let mut previous = first.q_a;
+    (GUESS_STRIDE..last)
+        .step_by(GUESS_STRIDE)
+        .chain(std::iter::once(last))
+        .map(|n| {
+            let rest = initial_state_at_rest(horizon.robot, &horizon.z[n], &previous).ok();
+            if let Some(x) = &rest {
+                previous = x.q_a;
+            }
+            (n, rest)
+        })
+        .collect()
+}
+
+/// The start guess of the window: the rest states ([`rest_states_along`]),
+/// linear in between; where one is missing, the last found (Newton starts
+/// from there).
+fn quasi_static_guess<const N: usize, const M: usize>(samples: usize, first: &State<N, M>, rests: &[(usize, Option<State<N, M>>)]) -> Vec<SVector<f64, N>> {
+    let mut q = vec![first.q_a; samples];
     let (mut previous, mut previous_at) = (first.q_a, 0);
-    for n in (GUESS_STRIDE..last).step_by(GUESS_STRIDE).chain(std::iter::once(last)) {
-        // a point without a rest state near the last (a fast pass through a
-        // singular-looking region) keeps the last: Newton starts from there
-        let rest = initial_state_at_rest(horizon.robot, &horizon.z[n], &previous).map_or(previous, |x| x.q_a);
+    for (n, rest) in rests {
+        let rest = rest.as_ref().map_or(previous, |x| x.q_a);
         for (j, qj) in q.iter_mut().enumerate().take(n + 1).skip(previous_at + 1) {
             let w = (j - previous_at) as f64 / (n - previous_at) as f64;
             *qj = previous * (1.0 - w) + rest * w;
         }
-        (previous, previous_at) = (rest, n);
+        (previous, previous_at) = (rest, *n);
     }
+    q
+}
+
+/// Why the window failed, if a rest state on the path explains it: the
+/// first whose internal dynamics do not split as at the start
+/// ([`check_roots`]). The zero dynamics vary along a path, fastest near a
+/// kinematic singularity, where a zero can also outgrow the sample time.
+/// Checked only after a failure: on industrial6's circle checking every
+/// rest state costs as much as a third of the solve.
+fn explained<R: Model<N, M>, const N: usize, const M: usize>(
+    horizon: &Horizon<'_, R, N, M>,
+    rests: &[(usize, Option<State<N, M>>)],
+    failure: NoncausalError,
+) -> NoncausalError {
+    rests
+        .iter()
+        .filter_map(|(n, rest)| Some((*n, rest.as_ref()?)))
+        .find_map(|(n, x)| check_roots(horizon, x).err().map(|cause| NoncausalError::AlongPath { t: horizon.time_of(n), cause }))
+        .unwrap_or(failure)
+}
+
+/// Whether the internal dynamics at the rest state `x` split as at the
+/// window's start: zeros the BDF resolves or damps, and as many unstable
+/// roots.
+fn check_roots<R: Model<N, M>, const N: usize, const M: usize>(horizon: &Horizon<'_, R, N, M>, x: &State<N, M>) -> Result<(), PathCause> {
+    let roots = boundary::roots_at_rest(horizon.robot, &horizon.roles, x, horizon.h, &horizon.alpha, &horizon.beta).map_err(PathCause::Boundary)?;
+    let (start, here) = (horizon.start.unstable(), roots.unstable_rates.len());
+    if here != start {
+        return Err(PathCause::UnstableCount { start, here, rates: roots.unstable_rates });
+    }
+    Ok(())
+}
+
+/// Newton over the window from the guess `q`.
+fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
+    horizon: &mut Horizon<'_, R, N, M>,
+    mut q: Vec<SVector<f64, N>>,
+    max_iterations: usize,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<(Vec<SVector<f64, N>>, Convergence), NoncausalError> {
     let mut last_step = f64::INFINITY;
     let mut kept: Option<horizon::Linearisation<N>> = None;
     for iteration in 1..=max_iterations {
@@ -439,7 +543,7 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
     q: &[SVector<f64, N>],
     first: &State<N, M>,
     (t0, pre, post): (f64, f64, f64),
-    unstable_rates: Vec<f64>,
+    (unstable_rates, damped_zeros): (Vec<f64>, Vec<f64>),
     Convergence { iterations, last_step }: Convergence,
 ) -> Result<NoncausalSolution<N, M>, NoncausalError> {
     let (robot, h, depth) = (horizon.robot, horizon.h, horizon.history());
@@ -455,6 +559,7 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
         pre_actuation: pre,
         post_actuation: post,
         unstable_rates,
+        damped_zeros,
         iterations,
         last_step,
         max_constraint_residual: 0.0,
