@@ -42,8 +42,8 @@ pub enum BoundaryError {
     },
     /// The BDF represents an unstable zero neither as growing about as fast
     /// ([`RESOLVED`]) nor as a fast-decaying mode (its root well inside the
-    /// unit circle, [`DAMPED`]): for a real zero, `h s` between about 2.2 and
-    /// 4.3 for BDF 2 and 3.2 and 12.3 for BDF 4, where its root is negative and
+    /// unit circle, [`DAMPED`]): for a real zero, `h s` between 2.22 and 4.03
+    /// for BDF 2 and 3.09 and 10.81 for BDF 4, where its root is negative and
     /// close to the unit circle. Found on an imported Panda near a kinematic
     /// singularity (+15 500 1/s at h = 0.5 ms).
     UnresolvedZero {
@@ -314,11 +314,11 @@ const RESOLVED: f64 = 0.5;
 /// within 0.1 of `e^{h s}` in logarithm).
 const RESOLVED_HS: f64 = 0.5;
 
-/// Largest modulus of a damped zero's root: its mode dies by 1e-3 within 66
-/// samples, and the window's split keeps a margin from the unit circle (BDF
-/// 2 damps a real zero so from `h s` = 4.5 on; industrial6's 360 Hz pair at
-/// 1 ms to 0.76).
-const DAMPED: f64 = 0.9;
+/// Largest modulus of a damped zero's root: no closer to the unit circle
+/// than the robot's own slowest modes (20 1/s on industrial6, 0.990 at 0.5
+/// ms). BDF 2 damps a real zero so from `h s` = 4.04 on, and industrial6's
+/// 360 Hz pair to 0.963 at 0.5 ms and to 0.760 at 1 ms.
+const DAMPED: f64 = 0.99;
 
 /// What the BDF makes of the internal dynamics at a rest state.
 #[derive(Debug, Clone, Default, PartialEq)]
