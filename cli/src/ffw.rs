@@ -9,7 +9,7 @@ use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{ZeroDynamicsError, decoupling, frequency_hz, lost_directions, zero_dynamics};
 use flexdae_sim::reference::{Reference, read_reference};
 use flexdae_sim::smoothness::rough_samples;
-use flexdae_solver::{Options, Solution, Startup, TrajectoryError, initial_state_at_rest, solve_trajectory};
+use flexdae_solver::{Options, RowRoles, Solution, Startup, TrajectoryError, initial_state_at_rest, solve_trajectory};
 use flexdae_spec::MotorLimits;
 use nalgebra::SVector;
 use std::fmt::Write as _;
@@ -152,7 +152,8 @@ impl RobotVisitor for Solve<'_> {
         let request = self.request;
         let z: Vec<SVector<f64, M>> = self.reference.z.iter().map(|v| SVector::from_column_slice(v)).collect();
         if !request.allow_rough {
-            check_smoothness(&z, &self.reference.t, request.reference)?;
+            let angle_output = RowRoles::of::<R>().map_or([false; M], |roles| roles.angle_output);
+            check_smoothness(&z, &angle_output, &self.reference.t, request.reference)?;
         }
         let (x0, branch) = rest_state(&robot, &z[0], &request.guess)?;
         check_decoupling(&robot, &x0, request.reference).map_err(|e| branch.clone() + &e)?;
@@ -256,8 +257,8 @@ fn causal<const N: usize, const M: usize, R: Model<N, M>>(
 
 /// Refuse a reference with a jump or kink: the samples where its fourth
 /// difference stands out, the worst five.
-fn check_smoothness<const M: usize>(z: &[SVector<f64, M>], t: &[f64], reference: &Path) -> Result<(), String> {
-    let rough = rough_samples(z);
+fn check_smoothness<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool; M], t: &[f64], reference: &Path) -> Result<(), String> {
+    let rough = rough_samples(z, angle_output);
     if rough.is_empty() {
         return Ok(());
     }

@@ -175,7 +175,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         if !z_ahead.iter().all(|v| v.is_finite()) {
             return Err(StepError::NotFinite { t, what: "reference" });
         }
-        let dz_ahead = z_ahead - self.z_rest;
+        let dz_ahead = self.roles.wrapped(z_ahead - self.z_rest);
         self.drive_of(&dz_ahead);
         let (target, xi) = self.unstable_target();
         let depth = self.beta.len() - 1;

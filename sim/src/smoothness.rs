@@ -4,6 +4,7 @@
 //! millions of N m. This finds the samples where the fourth difference of an
 //! output stands far above the rest of the path.
 
+use flexdae_model::wrap_angle;
 use nalgebra::SVector;
 
 /// A sample whose fourth difference is out of line.
@@ -26,9 +27,26 @@ pub const ROUGHNESS_FACTOR: f64 = 1e3;
 /// the five a glitch spreads over, twice.
 const IGNORED_LARGEST: usize = 10;
 
+/// Output `output` of every sample; an angle's unwrapped, each sample the
+/// short way round from the one before (a roll that passes `+-pi` reads as
+/// one smooth turn, not a jump of `2 pi`).
+fn series<const M: usize>(z: &[SVector<f64, M>], output: usize, angle: bool) -> Vec<f64> {
+    let mut previous = z[0][output];
+    z.iter()
+        .map(|v| {
+            if angle {
+                previous += wrap_angle(v[output] - previous);
+            } else {
+                previous = v[output];
+            }
+            previous
+        })
+        .collect()
+}
+
 /// The rough samples of `z` (every output, centred fourth differences),
-/// worst first.
-pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>]) -> Vec<RoughSample> {
+/// worst first; the outputs flagged in `angle_output` are angles.
+pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool; M]) -> Vec<RoughSample> {
     if z.len() < 5 {
         return Vec::new();
     }
@@ -37,7 +55,7 @@ pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>]) -> Vec<RoughSample> 
     let floor = 16.0 * 8.0 * f64::EPSILON * scale;
     let mut rough = Vec::new();
     for output in 0..M {
-        let d4: Vec<f64> = z.windows(5).map(|w| (w[0][output] - 4.0 * w[1][output] + 6.0 * w[2][output] - 4.0 * w[3][output] + w[4][output]).abs()).collect();
+        let d4: Vec<f64> = series(z, output, angle_output[output]).windows(5).map(|w| (w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]).abs()).collect();
         let mut sorted = d4.clone();
         sorted.sort_by(f64::total_cmp);
         // the 95th percentile, at least IGNORED_LARGEST below the top (a short
@@ -76,12 +94,12 @@ mod tests {
     fn the_paper_circle_is_smooth_enough_and_a_glitch_is_not() {
         // the snap jumps of the paper's profile are allowed: its derivatives up to the third are continuous
         let z = circle(0.0005);
-        assert!(rough_samples(&z).is_empty(), "{:?}", rough_samples(&z).first());
+        assert!(rough_samples(&z, &[false; 2]).is_empty(), "{:?}", rough_samples(&z, &[false; 2]).first());
         // a 1 mm glitch at one sample, and a 1 um one
         for (size, at) in [(1e-3, 700), (1e-6, 300)] {
             let mut glitched = z.clone();
             glitched[at].x += size;
-            let rough = rough_samples(&glitched);
+            let rough = rough_samples(&glitched, &[false; 2]);
             assert!(rough.first().is_some_and(|r| r.index == at && r.output == 0), "{size}: {:?}", rough.first());
         }
     }
@@ -90,12 +108,29 @@ mod tests {
     fn a_glitch_in_a_short_reference_at_rest_is_rough() {
         let mut z = vec![Vector2::new(2.2, 0.3); 50];
         z[20].x += 1e-3;
-        assert!(rough_samples(&z).first().is_some_and(|r| r.index == 20), "{:?}", rough_samples(&z).first());
+        assert!(rough_samples(&z, &[false; 2]).first().is_some_and(|r| r.index == 20), "{:?}", rough_samples(&z, &[false; 2]).first());
+    }
+
+    /// A roll turning smoothly through `pi`, written in `[-pi, pi]` as an
+    /// orientation output is: one smooth turn, while as a length it jumps;
+    /// a glitch on it is still found.
+    #[test]
+    fn an_angle_through_pi_is_smooth_and_a_glitch_on_it_is_not() {
+        use crate::profile::Motion;
+        use std::f64::consts::PI;
+        let profile = crate::profile::PolynomialStep::new(0.2, 0.5, 6);
+        let z: Vec<Vector2<f64>> = (0..1000).map(|k| Vector2::new(2.2, wrap_angle(PI - 0.1 + profile.at(k as f64 * 0.0005)[0]))).collect();
+        assert!(z.iter().any(|v| v.y > 3.0) && z.iter().any(|v| v.y < -3.0));
+        assert!(rough_samples(&z, &[false, true]).is_empty(), "{:?}", rough_samples(&z, &[false, true]).first());
+        assert!(rough_samples(&z, &[false, false]).first().is_some_and(|r| r.output == 1));
+        let mut glitched = z.clone();
+        glitched[600].y = wrap_angle(glitched[600].y + 1e-3);
+        assert!(rough_samples(&glitched, &[false, true]).first().is_some_and(|r| r.index == 600 && r.output == 1));
     }
 
     #[test]
     fn a_path_at_rest_is_smooth_down_to_rounding() {
         let z = vec![Vector2::new(2.2, 0.3); 100];
-        assert!(rough_samples(&z).is_empty());
+        assert!(rough_samples(&z, &[false; 2]).is_empty());
     }
 }
