@@ -15,10 +15,7 @@
 
 enum { N = FLEXDAE_PLANAR5DOF_N, M = FLEXDAE_PLANAR5DOF_M, MAX_SAMPLES = 100000 };
 
-/* From count_allocations.c, if linked: allocations since the counter started. */
-long flexdae_example_allocations(void) __attribute__((weak));
-void flexdae_example_count_allocations(int on) __attribute__((weak));
-
+#include "allocation_counter.h"
 #include "reference_csv.h"
 
 int main(int argc, char **argv) {
@@ -36,18 +33,13 @@ int main(int argc, char **argv) {
     /* the actuated axes near 0 and 0.3 rad, the elastic one at 0: the rest state's branch */
     double guess[N] = {0.0, 0.3, 0.0};
     FlexdaePlanar5dof *feedforward = NULL;
-    if (flexdae_example_count_allocations) {
-        flexdae_example_count_allocations(1);
-    }
+    count_allocations_from_here();
     FlexdaeStatus status = flexdae_planar5dof_create(NULL, h, order, guess, reference[0], &feedforward);
     if (status != FLEXDAE_OK) {
         fprintf(stderr, "create: status %d\n", (int)status);
         return 1;
     }
-    if (flexdae_example_count_allocations) {
-        fprintf(stderr, "allocations during create: %ld\n", flexdae_example_allocations());
-        flexdae_example_count_allocations(1);
-    }
+    report_allocations("create", 1);
     double u[M], q_m[M], v_m[M];
     for (int k = 1; k < samples; k++) {
         status = flexdae_planar5dof_step(feedforward, reference[k], u, q_m, v_m);
@@ -60,10 +52,9 @@ int main(int argc, char **argv) {
         }
         printf("%.17g,%.17g,%.17g\n", k * h, u[0], u[1]);
     }
-    if (flexdae_example_count_allocations) {
-        flexdae_example_count_allocations(0);
-        fprintf(stderr, "allocations during %d steps: %ld\n", samples - 1, flexdae_example_allocations());
-    }
+    char steps_made[32];
+    snprintf(steps_made, sizeof steps_made, "%d steps", samples - 1);
+    report_allocations(steps_made, 0);
     flexdae_planar5dof_destroy(feedforward);
     return 0;
 }

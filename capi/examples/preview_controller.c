@@ -20,9 +20,7 @@
 
 enum { N = FLEXDAE_PLANAR5DOF_N, M = FLEXDAE_PLANAR5DOF_M, MAX_SAMPLES = 100000 };
 
-long flexdae_example_allocations(void) __attribute__((weak));
-void flexdae_example_count_allocations(int on) __attribute__((weak));
-
+#include "allocation_counter.h"
 #include "reference_csv.h"
 
 int main(int argc, char **argv) {
@@ -40,9 +38,7 @@ int main(int argc, char **argv) {
     int64_t asked = atoll(argv[4]);
     double guess[N] = {0.0, 0.3, 0.0};
     FlexdaePlanar5dofPreview *solver = NULL;
-    if (flexdae_example_count_allocations) {
-        flexdae_example_count_allocations(1);
-    }
+    count_allocations_from_here();
     FlexdaeStatus status = flexdae_planar5dof_preview_create(NULL, h, order, asked, guess, reference[0], &solver);
     if (status != FLEXDAE_OK) {
         fprintf(stderr, "preview create: status %d\n", (int)status);
@@ -50,10 +46,7 @@ int main(int argc, char **argv) {
     }
     size_t preview = 0;
     flexdae_planar5dof_preview_samples(solver, &preview);
-    if (flexdae_example_count_allocations) {
-        fprintf(stderr, "allocations during create: %ld\n", flexdae_example_allocations());
-        flexdae_example_count_allocations(1);
-    }
+    report_allocations("create", 1);
     int steps = samples - 1 + (int)preview;
     double u[M];
     for (int k = 1; k <= steps; k++) {
@@ -69,10 +62,9 @@ int main(int argc, char **argv) {
         }
         printf("%.17g,%.17g,%.17g\n", (k - (int)preview) * h, u[0], u[1]);
     }
-    if (flexdae_example_count_allocations) {
-        flexdae_example_count_allocations(0);
-        fprintf(stderr, "allocations during %d steps: %ld\n", steps, flexdae_example_allocations());
-    }
+    char steps_made[32];
+    snprintf(steps_made, sizeof steps_made, "%d steps", steps);
+    report_allocations(steps_made, 0);
     flexdae_planar5dof_preview_destroy(solver);
     return 0;
 }
