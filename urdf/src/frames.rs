@@ -1,31 +1,26 @@
 //! Rotations, rigid transforms and mass properties in the URDF's conventions.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 /// `Rz(yaw) Ry(pitch) Rx(roll)`: URDF's `rpy`, the spec's `orientation`.
 pub fn from_rpy([roll, pitch, yaw]: [f64; 3]) -> Matrix3<f64> {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
-    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr);
-    let ry = Matrix3::new(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
-    let rz = Matrix3::new(cy, -sy, 0.0, sy, cy, 0.0, 0.0, 0.0, 1.0);
-    rz * ry * rx
+    Rotation3::from_euler_angles(roll, pitch, yaw).into_inner()
 }
 
 /// Roll, pitch and yaw of a rotation (the inverse of [`from_rpy`]); at
-/// pitch = ±90° the roll is taken as zero.
+/// pitch = ±90° the roll is taken as zero. nalgebra's `euler_angles` takes
+/// the pitch as an arcsine, which loses digits near ±90° (4e-11 rad at 1e-7
+/// rad from it); here it is an arctangent of the column's two parts, exact to
+/// rounding there.
 pub fn to_rpy(r: &Matrix3<f64>) -> [f64; 3] {
     let horizontal = r[(0, 0)].hypot(r[(1, 0)]);
     let pitch = (-r[(2, 0)]).atan2(horizontal);
     if horizontal > 1e-12 { [r[(2, 1)].atan2(r[(2, 2)]), pitch, r[(1, 0)].atan2(r[(0, 0)])] } else { [0.0, pitch, (-r[(0, 1)]).atan2(r[(1, 1)])] }
 }
 
-/// Rotation by `angle` about the unit vector `axis` (Rodrigues).
+/// Rotation by `angle` about the unit vector `axis`.
 pub fn about(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
-    let k = axis.cross_matrix();
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
+    Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), angle).into_inner()
 }
 
 /// A rigid transform: `x -> rotation x + translation`.
@@ -109,6 +104,17 @@ mod tests {
             let r = from_rpy(rpy);
             assert!((from_rpy(to_rpy(&r)) - r).amax() < 1e-15, "{rpy:?}");
         }
+    }
+
+    /// 1e-7 rad from pitch = 90° the arctangent keeps the pitch to rounding,
+    /// where nalgebra's arcsine is off by 4e-11 rad.
+    #[test]
+    fn the_pitch_near_gimbal_lock_is_exact() {
+        let pitch = std::f64::consts::FRAC_PI_2 - 1e-7;
+        let r = from_rpy([0.4, pitch, -0.3]);
+        let nalgebra_pitch = Rotation3::from_matrix_unchecked(r).euler_angles().1;
+        assert!((to_rpy(&r)[1] - pitch).abs() < 1e-15, "{:e}", to_rpy(&r)[1] - pitch);
+        assert!((nalgebra_pitch - pitch).abs() > 1e-12, "{:e}", nalgebra_pitch - pitch);
     }
 
     #[test]
