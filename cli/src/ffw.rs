@@ -255,20 +255,35 @@ fn causal<const N: usize, const M: usize, R: Model<N, M>>(
     }
 }
 
-/// Refuse a reference with a jump or kink: the samples where its fourth
-/// difference stands out, the worst five.
+/// Refuse a reference with a jump or kink ([`roughness`]).
 fn check_smoothness<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool; M], t: &[f64], reference: &Path) -> Result<(), String> {
+    let line = |k: usize| format!("line {}", k + 2);
+    roughness(z, angle_output, t, line, "pass --allow-rough").map_or(Ok(()), |why| Err(format!("{}: {why}", reference.display())))
+}
+
+/// Where the reference `z` (at times `t`) jumps or kinks: the samples where
+/// its fourth difference stands out ([`rough_samples`]; `angle_output`: the
+/// angles, taken the short way round), the worst five, each named by
+/// `row(index)`, as a message that ends in `how_to_go_on`. `None` for a
+/// smooth reference.
+pub fn roughness<const M: usize>(
+    z: &[SVector<f64, M>],
+    angle_output: &[bool; M],
+    t: &[f64],
+    row: impl Fn(usize) -> String,
+    how_to_go_on: &str,
+) -> Option<String> {
     let rough = rough_samples(z, angle_output);
     if rough.is_empty() {
-        return Ok(());
+        return None;
     }
     let lines: Vec<String> = rough
         .iter()
         .take(5)
         .map(|r| {
             format!(
-                "  line {} (t = {:.6} s): z{} has a fourth difference of {:.3e}, {:.1e} times the path's typical {:.3e}",
-                r.index + 2,
+                "  {} (t = {:.6} s): z{} has a fourth difference of {:.3e}, {:.1e} times the path's typical {:.3e}",
+                row(r.index),
                 t[r.index],
                 r.output + 1,
                 r.fourth_difference,
@@ -277,10 +292,9 @@ fn check_smoothness<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool;
             )
         })
         .collect();
-    Err(format!(
-        "{}: the reference jumps or kinks at {} samples; the feedforward differentiates it four times, so the torque there \
-         would be meaningless (smooth the path, or pass --allow-rough):\n{}",
-        reference.display(),
+    Some(format!(
+        "the reference jumps or kinks at {} samples; the feedforward differentiates it four times, so the torque there \
+         would be meaningless (smooth the path, or {how_to_go_on}):\n{}",
         rough.len(),
         lines.join("\n")
     ))

@@ -54,7 +54,7 @@ class Robot(_NativeRobot):
         return super().eval(*(_array(v) for v in (q_a, q_m, v_a, v_m, a_a)))
 
     def ffw(self, z, h, order=None, guess=None, noncausal=False, pre_actuation=None, post_actuation=None,
-            preview=False, preview_time=None):
+            preview=False, preview_time=None, allow_rough=False):
         """The feedforward of the reference ``z`` (a row per sample ``t_k = k h``)
         from rest at its first row: ``t``, ``u``, ``q_a``, ``q_m``, ``v_a``,
         ``v_m``. Causal (BDF ``order``, default 1); with ``noncausal`` the
@@ -62,8 +62,11 @@ class Robot(_NativeRobot):
         ``preview`` the controller's preview solver, stepped as a controller
         steps it (look-ahead ``preview_time`` in seconds, default from the
         unstable zeros; rows from ``-P h``). Those two default to BDF 4, or 2
-        where 4 would make a decaying internal mode grow."""
-        return super().ffw(_array(z), h, order, guess, noncausal, pre_actuation, post_actuation, preview, preview_time)
+        where 4 would make a decaying internal mode grow. A reference that
+        jumps or kinks (its fourth difference far above the rest of the path)
+        is refused with the rows named, unless ``allow_rough``."""
+        return super().ffw(_array(z), h, order, guess, noncausal, pre_actuation, post_actuation, preview, preview_time,
+                           allow_rough)
 
     def simulate(self, u, h, z0, guess=None):
         """The robot from rest at the output ``z0``, each row of ``u`` held for

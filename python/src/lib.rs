@@ -10,7 +10,7 @@ use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::identification::{IdentifyOptions, MotorData, identify};
 use flexdae_sim::plant::{Accuracy, Plant};
-use flexdae_solver::{Options, solve_trajectory};
+use flexdae_solver::{Options, RowRoles, solve_trajectory};
 use nalgebra::{SMatrix, SVector};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::create_exception;
@@ -142,6 +142,8 @@ struct Feedforward {
     noncausal: Option<NoncausalOptions>,
     /// The preview solver, with its look-ahead in seconds (`None`: from the unstable zeros).
     preview: Option<Option<f64>>,
+    /// Solve a reference that jumps or kinks ([`flexdae::ffw::roughness`]).
+    allow_rough: bool,
 }
 
 impl RobotVisitor for Feedforward {
@@ -151,6 +153,13 @@ impl RobotVisitor for Feedforward {
         let z: Vec<SVector<f64, M>> = rows_of("z", &self.z)?;
         if z.len() < 2 {
             return Err("z: needs two samples or more".into());
+        }
+        if !self.allow_rough {
+            let angle_output = RowRoles::of::<R>().map_or([false; M], |roles| roles.angle_output);
+            let t: Vec<f64> = (0..z.len()).map(|k| k as f64 * self.h).collect();
+            if let Some(why) = flexdae::ffw::roughness(&z, &angle_output, &t, |k| format!("row {k}"), "pass allow_rough=True") {
+                return Err(format!("z: {why}"));
+            }
         }
         let (x0, _) = flexdae::ffw::rest_state(&robot, &z[0], &self.guess)?;
         // stable inversion: BDF 4 unless it makes a decaying internal mode grow (then 2)
@@ -316,8 +325,9 @@ impl Robot {
     /// inversion over the whole path with `noncausal`, or the controller's
     /// preview solver with `preview` (look-ahead `preview_time`, s; default
     /// from the unstable zeros); these two default to BDF 4, or 2 where 4
-    /// would make a decaying internal mode grow.
-    #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None, preview = false, preview_time = None))]
+    /// would make a decaying internal mode grow. A reference that jumps or
+    /// kinks is refused unless `allow_rough`.
+    #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None, preview = false, preview_time = None, allow_rough = false))]
     #[allow(clippy::too_many_arguments)]
     fn ffw<'py>(
         &self,
@@ -331,12 +341,13 @@ impl Robot {
         post_actuation: Option<f64>,
         preview: bool,
         preview_time: Option<f64>,
+        allow_rough: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         if noncausal && preview {
             return Err(error("ffw: noncausal and preview are two ways of one thing: ask for one".into()));
         }
         let noncausal = noncausal.then_some(NoncausalOptions { pre_actuation, post_actuation, ..NoncausalOptions::default() });
-        let arrays = self.run(Feedforward { z: copied(&z), h, order, guess, noncausal, preview: preview.then_some(preview_time) })?;
+        let arrays = self.run(Feedforward { z: copied(&z), h, order, guess, noncausal, preview: preview.then_some(preview_time), allow_rough })?;
         to_dict(py, arrays)
     }
 

@@ -49,6 +49,17 @@ def test_the_feedforward_drives_the_simulated_robot_along_the_path():
     assert error < 2e-4, f"{error:.3e} m off the path"
 
 
+def test_a_glitch_in_the_reference_is_refused_unless_allowed():
+    robot = flexdae.Robot(str(SPECS / "planar5dof.yaml"))
+    z = circle(robot, [0.0, 0.3, 0.0])
+    z[200, 0] += 1e-3
+    with pytest.raises(flexdae.FlexdaeError, match="allow_rough=True") as refused:
+        robot.ffw(z, H, order=1, guess=[0.0, 0.3, 0.0])
+    assert "row 200 (t = 0.100000 s): z1 has a fourth difference" in str(refused.value)
+    solution = robot.ffw(z, H, order=1, guess=[0.0, 0.3, 0.0], allow_rough=True)
+    assert solution["u"].shape == (len(z), 2) and np.isfinite(solution["u"]).all()
+
+
 def test_a_non_minimum_phase_robot_needs_and_gets_the_noncausal_feedforward():
     robot = flexdae.Robot(str(SPECS / "spatial3r.yaml"))
     guess = [0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.0]

@@ -54,8 +54,8 @@ pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool
     // the rounding of the reference itself, through the stencil 1 -4 6 -4 1
     let floor = 16.0 * 8.0 * f64::EPSILON * scale;
     let mut rough = Vec::new();
-    for output in 0..M {
-        let d4: Vec<f64> = series(z, output, angle_output[output]).windows(5).map(|w| (w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]).abs()).collect();
+    for (output, &angle) in angle_output.iter().enumerate() {
+        let d4: Vec<f64> = series(z, output, angle).windows(5).map(|w| (w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]).abs()).collect();
         let mut sorted = d4.clone();
         sorted.sort_by(f64::total_cmp);
         // the 95th percentile, at least IGNORED_LARGEST below the top (a short
