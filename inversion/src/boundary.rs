@@ -186,8 +186,8 @@ fn row_basis(p: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// The elastic rows linearised at a rest state with the output held, as the
 /// recurrence of the internal steps: the pieces of [`RestBoundary`] before
-/// its split.
-struct Recurrence {
+/// its split, and alone what follows the roots along a path.
+pub(crate) struct Recurrence {
     basis: DMatrix<f64>,
     recurrence: Vec<DMatrix<f64>>,
     reference_input: Vec<DMatrix<f64>>,
@@ -195,7 +195,8 @@ struct Recurrence {
 }
 
 impl Recurrence {
-    fn at_rest<const N: usize, const M: usize, R: Model<N, M>>(
+    /// At the rest state `x`, for the BDF weights of [`RestBoundary::at_rest`].
+    pub fn at_rest<const N: usize, const M: usize, R: Model<N, M>>(
         robot: &R,
         roles: &RowRoles<N, M>,
         x: &State<N, M>,
@@ -232,26 +233,13 @@ impl Recurrence {
         Ok(Self { basis, recurrence, reference_input, phi })
     }
 
-    fn roots(&self, h: f64, alpha: &[f64]) -> Result<Roots, BoundaryError> {
+    /// Its roots, classified ([`roots`]).
+    pub fn roots(&self, h: f64, alpha: &[f64]) -> Result<Roots, BoundaryError> {
         if self.phi.nrows() == 0 {
             return Ok(Roots::default());
         }
         roots(&self.phi, h, alpha, self.basis.ncols())
     }
-}
-
-/// The classified roots of the internal dynamics at the rest state `x`
-/// (what [`RestBoundary::at_rest`] checks, without its split): to follow
-/// them along a path.
-pub(crate) fn roots_at_rest<const N: usize, const M: usize, R: Model<N, M>>(
-    robot: &R,
-    roles: &RowRoles<N, M>,
-    x: &State<N, M>,
-    h: f64,
-    alpha: &[f64],
-    beta: &[f64],
-) -> Result<Roots, BoundaryError> {
-    Recurrence::at_rest(robot, roles, x, h, alpha, beta)?.roots(h, alpha)
 }
 
 impl<const N: usize> RestBoundary<N> {

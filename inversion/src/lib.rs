@@ -426,7 +426,8 @@ fn explained<R: Model<N, M>, const N: usize, const M: usize>(
 /// window's start: zeros the BDF resolves or damps, and as many unstable
 /// roots.
 fn check_roots<R: Model<N, M>, const N: usize, const M: usize>(horizon: &Horizon<'_, R, N, M>, x: &State<N, M>) -> Result<(), PathCause> {
-    let roots = boundary::roots_at_rest(horizon.robot, &horizon.roles, x, horizon.h, &horizon.alpha, &horizon.beta).map_err(PathCause::Boundary)?;
+    let recurrence = boundary::Recurrence::at_rest(horizon.robot, &horizon.roles, x, horizon.h, &horizon.alpha, &horizon.beta);
+    let roots = recurrence.and_then(|r| r.roots(horizon.h, &horizon.alpha)).map_err(PathCause::Boundary)?;
     let (start, here) = (horizon.start.unstable(), roots.unstable_rates.len());
     if here != start {
         return Err(PathCause::UnstableCount { start, here, rates: roots.unstable_rates });
