@@ -9,7 +9,7 @@ use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{ZeroDynamicsError, decoupling, frequency_hz, lost_directions, zero_dynamics};
 use flexdae_sim::reference::{Reference, read_reference};
 use flexdae_sim::smoothness::rough_samples;
-use flexdae_solver::{Options, RowRoles, Solution, Startup, TrajectoryError, initial_state_at_rest, solve_trajectory};
+use flexdae_solver::{Options, RowRoles, Solution, Startup, StepError, TrajectoryError, initial_state_at_rest, solve_trajectory};
 use flexdae_spec::MotorLimits;
 use nalgebra::SVector;
 use std::fmt::Write as _;
@@ -218,6 +218,41 @@ pub fn noncausal_failure<const N: usize, const M: usize, R: Model<N, M>>(
     message
 }
 
+/// A failed step of [`run_preview`] on the reference `z` (sampled at `h`)
+/// as a message: the `error`, and the unstable zero-dynamics poles at the
+/// start `x0` and at rest at the newest reference sample the failed step was
+/// given (`P` samples ahead of the last one solved, of `partial`): the
+/// preview solver keeps the start's linearisation over its whole look-ahead.
+pub fn preview_failure<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    x0: &State<N, M>,
+    (z, h): (&[SVector<f64, M>], f64),
+    partial: &PreviewRun<N, M>,
+    error: &StepError,
+) -> String {
+    let unstable = |x: &State<N, M>| {
+        let poles = zero_dynamics(robot, x, &SVector::zeros()).ok()?;
+        let listed: Vec<String> = poles
+            .iter()
+            .filter(|p| p.re > 0.0 && p.im >= 0.0)
+            .map(|p| if p.im > 1e-9 * p.norm() { format!("{:+.1}+-{:.1}i", p.re, p.im) } else { format!("{:+.1}", p.re) })
+            .collect();
+        Some(listed.join(", "))
+    };
+    let (Some(last), Some(t)) = (partial.states.last(), partial.t.last()) else { return format!("preview: {error}") };
+    let newest = (((t / h).round() + 1.0).max(0.0) as usize + partial.preview).min(z.len() - 1);
+    let ahead = initial_state_at_rest(robot, &z[newest], &last.q_a).ok();
+    match (unstable(x0), ahead.as_ref().and_then(unstable)) {
+        (Some(start), Some(there)) => format!(
+            "preview: {error}; it keeps the start's linearisation over its look-ahead of {} samples: unstable zero-dynamics \
+             poles [{start}] 1/s at the start, [{there}] 1/s at rest at the newest reference sample it was given (t = {:.4} s)",
+            partial.preview,
+            newest as f64 * h
+        ),
+        _ => format!("preview: {error}"),
+    }
+}
+
 /// The causal feedforward, step by step from `t0`.
 fn causal<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
@@ -408,10 +443,10 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
         Err(PreviewRunError::Step { partial, error }) => {
             write_solution(request, &partial.t, &partial.u, &partial.states)?;
             return Err(format!(
-                "{}: preview: {error} (the {} samples before it are in {}); the preview solver keeps the internal dynamics \
-                 linearised at the start, and where they change much along the path (an unstable zero moving towards \
-                 the imaginary axis) it can fail: --noncausal solves the whole path",
+                "{}: {} (the {} samples before it are in {}); where the internal dynamics change much along the path (an \
+                 unstable zero moving towards the imaginary axis) the preview solver can fail: --noncausal solves the whole path",
                 request.reference.display(),
+                preview_failure(robot, x0, (z, h), &partial, &error),
                 partial.t.len(),
                 request.out.display()
             ));

@@ -5,9 +5,7 @@
 mod support;
 
 use flexdae_inversion::boundary::BoundaryError;
-use flexdae_inversion::{
-    NoncausalError, NoncausalOptions, PathCause, resolved_order, solve_noncausal, solve_noncausal_falling_back, solve_noncausal_reporting,
-};
+use flexdae_inversion::{NoncausalError, NoncausalOptions, resolved_order, solve_noncausal, solve_noncausal_falling_back, solve_noncausal_reporting};
 use flexdae_model::{Model, State};
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
@@ -137,38 +135,4 @@ fn the_fall_back_to_bdf_2_is_taken_only_for_a_singular_window() {
     assert!(fell_back.is_none());
     assert_eq!(solution.u, direct.u);
     assert_eq!(solution.states, direct.states);
-}
-
-/// Where the zero dynamics change along the path, the window has no one
-/// split into a stable and an unstable part. spatial3r with its shoulder at
-/// -1.2 rad and its elbow from -0.3 to -1.0 rad and back passes near a
-/// configuration where the decoupling is singular, and its unstable zero
-/// (+67 1/s at the start) leaves through infinity. The solve says so before
-/// Newton and names the time; there the continuous zero dynamics
-/// (`zero_dynamics`, no BDF) have no unstable pole, and at the check before
-/// it (16 samples earlier) the start's one.
-#[test]
-fn a_zero_dynamics_change_along_the_path_is_refused_with_its_time() {
-    use flexdae_solver::zero_dynamics::zero_dynamics;
-    let robot = Spatial3r::nominal();
-    let motors = Spatial3r::INFO.motors;
-    let arm_at = |elbow: f64| {
-        SVector::<f64, 8>::from_fn(|k, _| match motors.iter().position(|m| *m == Spatial3r::INFO.dofs[k]) {
-            Some(j) => [0.3, -1.2, elbow][j],
-            None => 0.0,
-        })
-    };
-    let step = PolynomialStep::new(1.0, 0.2, 6);
-    let elbow = |t: f64| -0.3 - 0.7 * if t <= 0.2 { step.at(t)[0] } else { 1.0 - step.at(t - 0.2)[0] };
-    let z: Vec<SVector<f64, 3>> = (0..=800).map(|k| robot.output(&arm_at(elbow(k as f64 * H)))).collect();
-    let error = solve_noncausal(&robot, H, 4, &z, &arm_at(-0.3), &NoncausalOptions::default()).unwrap_err();
-    println!("{error}");
-    let NoncausalError::AlongPath { t, cause: PathCause::UnstableCount { start: 1, here: 0, .. } } = &error else { panic!("{error}") };
-    let unstable_poles = |k: usize| {
-        let x = initial_state_at_rest(&robot, &z[k], &arm_at(elbow(k as f64 * H))).unwrap();
-        zero_dynamics(&robot, &x, &SVector::zeros()).unwrap().iter().filter(|p| p.re > 0.0).count()
-    };
-    let k = (t / H).round() as usize;
-    assert!(*t > 0.0 && *t < 0.2, "t = {t}");
-    assert_eq!((unstable_poles(0), unstable_poles(k - 16), unstable_poles(k)), (1, 1, 0));
 }

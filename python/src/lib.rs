@@ -5,7 +5,7 @@
 //! `FlexdaeError` with the command line's messages.
 
 use flexdae::robot::{Resolved, resolve};
-use flexdae_inversion::{NoncausalOptions, resolved_order, run_preview, solve_noncausal_falling_back};
+use flexdae_inversion::{NoncausalOptions, PreviewRunError, resolved_order, run_preview, solve_noncausal_falling_back};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::identification::{IdentifyOptions, MotorData, identify};
@@ -181,7 +181,10 @@ impl RobotVisitor for Feedforward {
                     Some(s) => return Err(format!("preview_time must be a number >= 0 (got {s})")),
                     None => None,
                 };
-                let run = run_preview(&robot, self.h, inversion_order()?, &z, &x0, samples).map_err(|e| e.to_string())?;
+                let run = run_preview(&robot, self.h, inversion_order()?, &z, &x0, samples).map_err(|e| match &e {
+                    PreviewRunError::Step { partial, error } => flexdae::ffw::preview_failure(&robot, &x0, (&z, self.h), partial, error),
+                    PreviewRunError::Setup(_) => e.to_string(),
+                })?;
                 Ok(trajectory(&run.t, &run.u, &run.states))
             }
             (None, None) => {

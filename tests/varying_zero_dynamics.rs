@@ -1,0 +1,81 @@
+//! Zero dynamics that change along the path. spatial3r with its shoulder at
+//! -1.2 rad and its elbow from -0.3 to -1.0 rad and back passes near a
+//! configuration where the decoupling is singular (smallest singular value
+//! 3.5e-5 at -1.0 rad), and its unstable zero (+67 1/s at the start) leaves
+//! through infinity. Neither the noncausal window, whose split into a stable
+//! and an unstable part is the ends', nor the preview solver, which keeps the
+//! start's linearisation, can follow it; both say why.
+
+use flexdae_inversion::{NoncausalError, NoncausalOptions, PathCause, PreviewRunError, run_preview, solve_noncausal};
+use flexdae_model::Model;
+use flexdae_sim::profile::{Motion, PolynomialStep};
+use flexdae_solver::initial_state_at_rest;
+use flexdae_solver::zero_dynamics::zero_dynamics;
+use flexdae_spatial3r::Spatial3r;
+use nalgebra::SVector;
+
+const H: f64 = 0.0005;
+
+/// The arm with the motors at 0.3 and -1.2 rad and at `elbow`, the elastic DOFs at 0.
+fn arm_at(elbow: f64) -> SVector<f64, 8> {
+    let motors = Spatial3r::INFO.motors;
+    SVector::from_fn(|k, _| match motors.iter().position(|m| *m == Spatial3r::INFO.dofs[k]) {
+        Some(j) => [0.3, -1.2, elbow][j],
+        None => 0.0,
+    })
+}
+
+/// The elbow out to -1.0 rad in 0.2 s and back in 0.2 s (C^6).
+fn elbow(t: f64) -> f64 {
+    let step = PolynomialStep::new(1.0, 0.2, 6);
+    -0.3 - 0.7 * if t <= 0.2 { step.at(t)[0] } else { 1.0 - step.at(t - 0.2)[0] }
+}
+
+/// The tool along that move, 0.4 s sampled at `H`.
+fn reference(robot: &Spatial3r) -> Vec<SVector<f64, 3>> {
+    (0..=800).map(|k| robot.output(&arm_at(elbow(k as f64 * H)))).collect()
+}
+
+/// The noncausal solve stops before anything else and names the time where
+/// the unstable root has gone; there the continuous zero dynamics
+/// (`zero_dynamics`, no BDF) have no unstable pole, and at the check before
+/// it (16 samples earlier) the start's one. (Before, Newton reported a
+/// singular matrix at the window's end, t = 1.4 s.)
+#[test]
+fn the_noncausal_solve_names_where_the_unstable_zero_is_lost() {
+    let robot = Spatial3r::nominal();
+    let z = reference(&robot);
+    let error = solve_noncausal(&robot, H, 4, &z, &arm_at(-0.3), &NoncausalOptions::default()).unwrap_err();
+    println!("{error}");
+    let NoncausalError::AlongPath { t, cause: PathCause::UnstableCount { start: 1, here: 0, .. } } = &error else { panic!("{error}") };
+    let unstable_poles = |k: usize| {
+        let x = initial_state_at_rest(&robot, &z[k], &arm_at(elbow(k as f64 * H))).unwrap();
+        zero_dynamics(&robot, &x, &SVector::zeros()).unwrap().iter().filter(|p| p.re > 0.0).count()
+    };
+    let k = (t / H).round() as usize;
+    assert!(*t > 0.0 && *t < 0.2, "t = {t}");
+    assert_eq!((unstable_poles(0), unstable_poles(k - 16), unstable_poles(k)), (1, 1, 0));
+}
+
+/// The preview solver's step fails on the way out, when its look-ahead
+/// (P = 415 samples for the +67 1/s zero) reaches the configurations where
+/// the zero is lost: the message gives the unstable pole at the start and
+/// none at rest at the newest reference sample the step was given (checked
+/// here independently at that sample).
+#[test]
+fn a_failed_preview_step_names_the_zero_dynamics_its_look_ahead_reached() {
+    let robot = Spatial3r::nominal();
+    let z = reference(&robot);
+    let x0 = initial_state_at_rest(&robot, &z[0], &arm_at(-0.3)).unwrap();
+    let Err(PreviewRunError::Step { partial, error }) = run_preview(&robot, H, 4, &z, &x0, None) else { panic!("the preview was expected to fail") };
+    let message = flexdae::ffw::preview_failure(&robot, &x0, (&z, H), &partial, &error);
+    println!("{message}");
+    let newest = (partial.t.last().unwrap() / H).round() as usize + 1 + partial.preview;
+    let ahead = initial_state_at_rest(&robot, &z[newest], &arm_at(elbow(newest as f64 * H))).unwrap();
+    let unstable = |x| zero_dynamics(&robot, x, &SVector::zeros()).unwrap().into_iter().filter(|p| p.re > 0.0).collect::<Vec<_>>();
+    let (start, there) = (unstable(&x0), unstable(&ahead));
+    assert!(start.len() == 1 && there.is_empty(), "{start:?} -> {there:?}");
+    let expected =
+        format!("poles [{:+.1}] 1/s at the start, [] 1/s at rest at the newest reference sample it was given (t = {:.4} s)", start[0].re, newest as f64 * H);
+    assert!(message.starts_with(&format!("preview: {error}")) && message.contains(&expected), "{message}");
+}
