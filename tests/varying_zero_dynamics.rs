@@ -79,3 +79,26 @@ fn a_failed_preview_step_names_the_zero_dynamics_its_look_ahead_reached() {
         format!("poles [{:+.1}] 1/s at the start, [] 1/s at rest at the newest reference sample it was given (t = {:.4} s)", start[0].re, newest as f64 * H);
     assert!(message.starts_with(&format!("preview: {error}")) && message.contains(&expected), "{message}");
 }
+
+/// A failed window on a path that passes near a singular decoupling says
+/// where: on the elbow move, at most its value at the turn (-1.0 rad, t =
+/// 0.2 s, computed here by `decoupling` at that rest state), far below the
+/// start's.
+#[test]
+fn a_failed_window_names_where_the_decoupling_is_nearly_singular() {
+    use flexdae::ffw::{closest_to_singular_decoupling, noncausal_failure};
+    use flexdae_sim::analysis::decoupling;
+    let robot = Spatial3r::nominal();
+    let z = reference(&robot);
+    let x0 = initial_state_at_rest(&robot, &z[0], &arm_at(-0.3)).unwrap();
+    let (t, smallest) = closest_to_singular_decoupling(&robot, &x0, &z, H).unwrap();
+    let smallest_at =
+        |k: usize, guess| *decoupling(&robot, &initial_state_at_rest(&robot, &z[k], &guess).unwrap()).unwrap().unscaled_singular_values.last().unwrap();
+    let (at_start, at_turn) = (smallest_at(0, arm_at(-0.3)), smallest_at(400, arm_at(-1.0)));
+    println!("smallest decoupling singular value {smallest:.2e} at t = {t} s; {at_turn:.2e} at the turn, {at_start:.2e} at the start");
+    assert!(smallest <= at_turn && at_turn < 1e-2 * at_start && t > 0.1 && t < 0.3, "{smallest:e} at {t}");
+    let message = noncausal_failure(&robot, &x0, (&z, H), (4, true), &NoncausalError::Singular { t: 1.4 });
+    let expected =
+        format!("; the path passes near a singular decoupling at t = {t:.4} s (smallest singular value {smallest:.1e}, {at_start:.1e} at the start)");
+    assert!(message.starts_with("noncausal: singular Newton matrix of the window near t = 1.400000 s") && message.contains(&expected), "{message}");
+}

@@ -136,13 +136,14 @@ fn a_singular_window_on_degenerate_internal_dynamics_is_explained() {
     use flexdae::ffw::noncausal_failure;
     let (massless, x) = massless_third_body();
     let singular = flexdae_inversion::NoncausalError::Singular { t: 1.5 };
-    let message = noncausal_failure(&massless, &x, 4, false, &singular);
+    let path = [massless.output(&x.q_a); 2];
+    let message = noncausal_failure(&massless, &x, (&path, 0.0005), (4, false), &singular);
     assert!(message.starts_with("noncausal: singular Newton matrix of the window near t = 1.500000 s; at the start"), "{message}");
     assert!(message.contains("along the internal motion -0.167 rb2.ry +1.000 rb3.ry, which keeps the outputs fixed"), "{message}");
     assert!(message.ends_with("(try BDF 2: on such a robot BDF 4's window can be singular where BDF 2's is not)"), "{message}");
     // BDF 2 was the order, or the solve fell back to it: nothing to try
-    assert!(!noncausal_failure(&massless, &x, 2, false, &singular).contains("try BDF 2"));
-    assert!(!noncausal_failure(&massless, &x, 4, true, &singular).contains("try BDF 2"));
-    let nominal = noncausal_failure(&flexdae_planar5dof::Planar5dof::nominal(), &x, 4, false, &singular);
+    assert!(!noncausal_failure(&massless, &x, (&path, 0.0005), (2, false), &singular).contains("try BDF 2"));
+    assert!(!noncausal_failure(&massless, &x, (&path, 0.0005), (4, true), &singular).contains("try BDF 2"));
+    let nominal = noncausal_failure(&flexdae_planar5dof::Planar5dof::nominal(), &x, (&path, 0.0005), (4, false), &singular);
     assert_eq!(nominal, "noncausal: singular Newton matrix of the window near t = 1.500000 s");
 }

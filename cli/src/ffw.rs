@@ -175,7 +175,12 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(
             (Some(options), _) => noncausal(robot, request, order, z, x0, options),
             (None, look_ahead) => preview(robot, request, order, z, x0, look_ahead.flatten()),
         };
-        return summary.map(|s| note + &s);
+        // the order's note goes with a failure too, after the file: the failure is that order's
+        let file = format!("{}: ", request.reference.display());
+        return summary.map(|s| note.clone() + &s).map_err(|e| match e.strip_prefix(&file) {
+            Some(why) => format!("{file}{note}{why}"),
+            None => e,
+        });
     }
     if let Some(why) = not_minimum_phase(robot, x0) {
         return Err(format!("{}: {why}: use --noncausal (the whole path, offline) or --preview (the controller's solver)", request.reference.display()));
@@ -195,18 +200,32 @@ pub fn not_minimum_phase<const N: usize, const M: usize, R: Model<N, M>>(robot: 
     ))
 }
 
-/// A failure of [`solve_noncausal_falling_back`] at `order` as a message: for
-/// a singular window matrix on a robot whose internal dynamics at the start
-/// are degenerate (no inertia along some internal motion), that motion; and,
+/// A failure of [`solve_noncausal_falling_back`] at `order` on the reference
+/// `z` (sampled at `h`) as a message. For a window that failed (singular,
+/// not converged, not finite) on a path that passes near a singular
+/// decoupling, where it is and how near ([`closest_to_singular_decoupling`]);
+/// for a singular one on a robot whose internal dynamics at the start are
+/// degenerate (no inertia along some internal motion), that motion; and,
 /// where the solve did not fall back to BDF 2 itself, BDF 2 to try.
 pub fn noncausal_failure<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     x0: &State<N, M>,
-    order: usize,
-    may_fall_back: bool,
+    (z, h): (&[SVector<f64, M>], f64),
+    (order, may_fall_back): (usize, bool),
     error: &NoncausalError,
 ) -> String {
     let mut message = format!("noncausal: {error}");
+    let window_failed = matches!(error, NoncausalError::Singular { .. } | NoncausalError::NotConverged { .. } | NoncausalError::NotFinite { .. });
+    if window_failed && let (Some(start), Some((t, smallest))) = (decoupling(robot, x0), closest_to_singular_decoupling(robot, x0, z, h)) {
+        let at_start = start.unscaled_singular_values.last().copied().unwrap_or(0.0);
+        if smallest < NEAR_SINGULAR_DECOUPLING * at_start {
+            let _ = write!(
+                message,
+                "; the path passes near a singular decoupling at t = {t:.4} s (smallest singular value {smallest:.1e}, \
+                 {at_start:.1e} at the start): near there the motors barely steer some output direction"
+            );
+        }
+    }
     if matches!(error, NoncausalError::Singular { .. })
         && let Err(why @ ZeroDynamicsError::RelativeDegree { .. }) = zero_dynamics(robot, x0, &SVector::zeros())
     {
@@ -216,6 +235,42 @@ pub fn noncausal_failure<const N: usize, const M: usize, R: Model<N, M>>(
         }
     }
     message
+}
+
+/// A path's smallest decoupling singular value counts as near singular
+/// below this share of the start's (in the same units at both, so the
+/// ratio needs no scaling). An imported Panda whose window failed: 2.5e-4
+/// along the path against 8.2e-3 at the start; spatial3r's elbow move of
+/// `tests/varying_zero_dynamics.rs`: 3.5e-5 against 5.3e-3.
+const NEAR_SINGULAR_DECOUPLING: f64 = 0.1;
+
+/// Samples between the rest states of [`closest_to_singular_decoupling`].
+const DECOUPLING_STRIDE: usize = 16;
+
+/// Where the decoupling matrix ([`decoupling`], unscaled) of the reference
+/// `z` (sampled at `h`; at rest every [`DECOUPLING_STRIDE`] samples, each
+/// rest state solved from the one before, from `x0`) comes closest to
+/// singular: the time and its smallest singular value. (The scaled matrix,
+/// whose rank decides invertibility, can stay well conditioned where one
+/// motor's reach to the tool fades: 0.21 against 0.59 at the start on that
+/// elbow move.)
+pub fn closest_to_singular_decoupling<const N: usize, const M: usize, R: Model<N, M>>(
+    robot: &R,
+    x0: &State<N, M>,
+    z: &[SVector<f64, M>],
+    h: f64,
+) -> Option<(f64, f64)> {
+    let mut q = x0.q_a;
+    let mut closest: Option<(f64, f64)> = None;
+    for k in (0..z.len()).step_by(DECOUPLING_STRIDE) {
+        let Ok(x) = initial_state_at_rest(robot, &z[k], &q) else { continue };
+        q = x.q_a;
+        let Some(smallest) = decoupling(robot, &x).and_then(|d| d.unscaled_singular_values.last().copied()) else { continue };
+        if closest.is_none_or(|(_, s)| smallest < s) {
+            closest = Some((k as f64 * h, smallest));
+        }
+    }
+    closest
 }
 
 /// A failed step of [`run_preview`] on the reference `z` (sampled at `h`)
@@ -396,7 +451,8 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     if terminal {
         eprintln!();
     }
-    let (solution, fell_back) = solved.map_err(|e| format!("{}: {}", request.reference.display(), noncausal_failure(robot, x0, order, may_fall_back, &e)))?;
+    let (solution, fell_back) =
+        solved.map_err(|e| format!("{}: {}", request.reference.display(), noncausal_failure(robot, x0, (z, request.h), (order, may_fall_back), &e)))?;
     let note = fell_back.map_or_else(String::new, |(order, e)| format!("BDF {order}: {e}; so BDF {A_STABLE_ORDER}: "));
     let seconds = started.elapsed().as_secs_f64();
     let warnings = write_solution(request, &solution.t, &solution.u, &solution.states)?;

@@ -172,7 +172,7 @@ impl RobotVisitor for Feedforward {
                 // an order chosen here may fall back to BDF 2 (and then a failure is BDF 2's)
                 let (order, may_fall_back) = (inversion_order()?, self.order.is_none());
                 let (solution, _) = solve_noncausal_falling_back(&robot, self.h, order, may_fall_back, &z, &x0.q_a, &options, &mut |_, _| {})
-                    .map_err(|e| flexdae::ffw::noncausal_failure(&robot, &x0, order, may_fall_back, &e))?;
+                    .map_err(|e| flexdae::ffw::noncausal_failure(&robot, &x0, (&z, self.h), (order, may_fall_back), &e))?;
                 Ok(trajectory(&solution.t, &solution.u, &solution.states))
             }
             (None, Some(look_ahead)) => {
