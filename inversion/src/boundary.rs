@@ -41,8 +41,8 @@ pub enum BoundaryError {
         frequencies_hz: Vec<f64>,
     },
     /// The BDF represents an unstable zero neither as growing about as fast
-    /// ([`RESOLVED`]) nor as a fast-decaying mode (its root well inside the
-    /// unit circle, [`DAMPED`]): for a real zero, `h s` between 2.22 and 4.03
+    /// (its root keeping half its growth per sample or more) nor as a
+    /// decaying mode (its root within 0.99 of the origin): for a real zero, `h s` between 2.22 and 4.03
     /// for BDF 2 and 3.09 and 10.81 for BDF 4, where its root is negative and
     /// close to the unit circle. Found on an imported Panda near a kinematic
     /// singularity (+15 500 1/s at h = 0.5 ms).

@@ -223,8 +223,8 @@ fn samples(seconds: f64, h: f64) -> usize {
 /// `highest`, unless its discretisation of the internal dynamics makes a
 /// decaying mode grow ([`BoundaryError::Unresolved`]) or misses an unstable
 /// zero ([`BoundaryError::UnresolvedZero`]); then BDF 2, which is A-stable
-/// and damps a zero beyond `|h s|` of about 5, with the error of `highest`. (BDF 3 is not
-/// A-stable either, and an order that only just resolves the internal
+/// and damps a real zero beyond `h s` = 4.04, with the error of `highest`.
+/// (BDF 3 is not A-stable either, and an order that only just resolves the internal
 /// dynamics leaves lightly damped roots near the unit circle, which slow the
 /// window's Newton iteration down to its rounding.)
 pub fn resolved_order<R: Model<N, M>, const N: usize, const M: usize>(
