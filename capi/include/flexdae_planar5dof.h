@@ -73,7 +73,8 @@ typedef enum FlexdaeStatus {
    * The preview solver cannot be built at the first reference: the
    * internal dynamics linearised there do not split into a stable and an
    * unstable part at this sample time and order (the order makes a
-   * decaying internal mode grow; order 0 picks one that does not), or the
+   * decaying internal mode grow or misses an unstable zero; order 0 picks
+   * one that does not), or the
    * outputs do not decouple.
    */
   FLEXDAE_NO_STABLE_INVERSION = 9,
@@ -153,7 +154,7 @@ enum FlexdaeStatus flexdae_planar5dof_destroy(struct FlexdaePlanar5dof *handle);
  * A preview solver at rest at the first reference `z0` (M values; the
  * rest state on the branch of `guess`, N values), sample time `h`, BDF
  * order `order` (0: 4, or 2 where 4 would make a decaying internal mode
- * grow), `preview` samples of look-ahead (negative: chosen from the
+ * grow or miss an unstable zero), `preview` samples of look-ahead (negative: chosen from the
  * unstable internal dynamics), with `parameters` (or the spec's if
  * NULL), into `*out`. FLEXDAE_NO_STABLE_INVERSION: the internal
  * dynamics at `z0` do not split at this sample time and order.

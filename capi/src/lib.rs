@@ -231,7 +231,8 @@ pub unsafe fn create<R: Model<N, M>, const N: usize, const M: usize>(
 
 /// A preview solver at rest at the reference `z0` (the rest state on the
 /// branch of `guess`), sample time `h`, BDF order `order` (0: 4, or 2 where
-/// 4 would make a decaying internal mode grow), `preview` samples of
+/// 4 would make a decaying internal mode grow or miss an unstable zero),
+/// `preview` samples of
 /// look-ahead (negative: enough that the slowest unstable internal mode
 /// decays by 1e6 over them), with `parameters` (the spec's if NULL), into
 /// `*out`. Each step then takes the reference `preview` samples after the

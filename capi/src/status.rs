@@ -32,7 +32,8 @@ pub enum FlexdaeStatus {
     /// The preview solver cannot be built at the first reference: the
     /// internal dynamics linearised there do not split into a stable and an
     /// unstable part at this sample time and order (the order makes a
-    /// decaying internal mode grow; order 0 picks one that does not), or the
+    /// decaying internal mode grow or misses an unstable zero; order 0 picks
+    /// one that does not), or the
     /// outputs do not decouple.
     FLEXDAE_NO_STABLE_INVERSION = 9,
 }

@@ -241,7 +241,7 @@ pub fn noncausal_failure<const N: usize, const M: usize, R: Model<N, M>>(
 /// below this share of the start's (in the same units at both, so the
 /// ratio needs no scaling). An imported Panda whose window failed: 2.5e-4
 /// along the path against 8.2e-3 at the start; spatial3r's elbow move of
-/// `tests/varying_zero_dynamics.rs`: 3.5e-5 against 5.3e-3.
+/// `tests/varying_zero_dynamics.rs`: 3.7e-5 against 5.3e-3.
 const NEAR_SINGULAR_DECOUPLING: f64 = 0.1;
 
 /// Samples between the rest states of [`closest_to_singular_decoupling`].
@@ -295,7 +295,8 @@ pub fn preview_failure<const N: usize, const M: usize, R: Model<N, M>>(
         Some(listed.join(", "))
     };
     let (Some(last), Some(t)) = (partial.states.last(), partial.t.last()) else { return format!("preview: {error}") };
-    let newest = (((t / h).round() + 1.0).max(0.0) as usize + partial.preview).min(z.len() - 1);
+    // the failed step's sample is one past the last solved, and it was given the reference P further on
+    let newest = ((t / h).round() + 1.0 + partial.preview as f64).clamp(0.0, (z.len() - 1) as f64) as usize;
     let ahead = initial_state_at_rest(robot, &z[newest], &last.q_a).ok();
     match (unstable(x0), ahead.as_ref().and_then(unstable)) {
         (Some(start), Some(there)) => format!(

@@ -39,7 +39,7 @@ enum Command {
         #[arg(long)]
         h: f64,
         /// BDF order, 1 to 6 (default: 1; with --noncausal or --preview 4, or 2 where 4 would
-        /// make a decaying internal mode grow).
+        /// make a decaying internal mode grow or miss an unstable zero).
         #[arg(long)]
         order: Option<usize>,
         /// How the BDF history starts: the robot at rest before t_0, or order ramp-up.

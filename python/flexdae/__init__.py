@@ -62,7 +62,8 @@ class Robot(_NativeRobot):
         ``preview`` the controller's preview solver, stepped as a controller
         steps it (look-ahead ``preview_time`` in seconds, default from the
         unstable zeros; rows from ``-P h``). Those two default to BDF 4, or 2
-        where 4 would make a decaying internal mode grow. A reference that
+        where 4 would make a decaying internal mode grow or miss an unstable
+        zero. A reference that
         jumps or kinks (its fourth difference far above the rest of the path)
         is refused with the rows named, unless ``allow_rough``."""
         return super().ffw(_array(z), h, order, guess, noncausal, pre_actuation, post_actuation, preview, preview_time,

@@ -328,8 +328,8 @@ impl Robot {
     /// inversion over the whole path with `noncausal`, or the controller's
     /// preview solver with `preview` (look-ahead `preview_time`, s; default
     /// from the unstable zeros); these two default to BDF 4, or 2 where 4
-    /// would make a decaying internal mode grow. A reference that jumps or
-    /// kinks is refused unless `allow_rough`.
+    /// would make a decaying internal mode grow or miss an unstable zero. A
+    /// reference that jumps or kinks is refused unless `allow_rough`.
     #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None, preview = false, preview_time = None, allow_rough = false))]
     #[allow(clippy::too_many_arguments)]
     fn ffw<'py>(
