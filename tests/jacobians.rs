@@ -1,7 +1,8 @@
 //! Every generated Jacobian against central finite differences of its generated
-//! function, for every robot in `generated/`, at random states and parameters.
+//! function, and the output increment against the Taylor series of the output,
+//! for every robot in `generated/`, at random states and parameters.
 
-use flexdae_model::{Model, State, Trig};
+use flexdae_model::{Model, State, Trig, TrigStep};
 use flexdae_robots::{ROBOTS, RobotVisitor};
 use flexdae_tests::{dynamic, finite_difference, random_parameters, random_state, random_vector, relative_error, rng};
 use nalgebra::{DMatrix, DVector, SVector};
@@ -180,6 +181,38 @@ fn consistency<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed: 
     problems
 }
 
+/// `Gamma(q + d) - Gamma(q)` from [`Model::output_increment`] against the
+/// output's Taylor series to fourth order along `d` ([`Model::output_derivatives`],
+/// a separate derivation), for moves of 1e-5 and 1e-6 rad (so that the
+/// series' remainder stays below rounding, also near a singular
+/// orientation): within 1e-13 of the move, where subtracting two outputs
+/// misses by the rounding of the outputs (1e-16 of them, 1e-10 of a move of
+/// 1e-6).
+fn increment_checks<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed: u64) -> Vec<String> {
+    let mut rng = rng(seed);
+    let q: SVector<f64, N> = random_vector(&mut rng, 1.0);
+    let direction: SVector<f64, N> = random_vector(&mut rng, 1.0);
+    let trig = Trig::of(&q);
+    let mut problems = Vec::new();
+    for size in [1e-5, 1e-6] {
+        let d = direction * size;
+        let increment = robot.output_increment(&q, &trig, &TrigStep::of(&trig, &d));
+        let zero = SVector::zeros();
+        let [d1, d2, d3, d4] = robot.output_derivatives(&q, &d, &zero, &zero, &zero);
+        let taylor = d1 + d2 / 2.0 + d3 / 6.0 + d4 / 24.0;
+        let error = (increment - taylor).amax();
+        if error > 1e-13 * d.amax() {
+            problems.push(format!("output_increment, move {size:e}: off the Taylor series by {error:.3e}"));
+        }
+        let (moved, exact) = (trig.moved(&TrigStep::of(&trig, &d)), Trig::of(&(q + d)));
+        let moved = (moved.cos - exact.cos).amax().max((moved.sin - exact.sin).amax());
+        if moved > 4.0 * f64::EPSILON {
+            problems.push(format!("Trig::moved, move {size:e}: off cos, sin by {moved:.3e}"));
+        }
+    }
+    problems
+}
+
 struct AllChecks {
     seed: u64,
 }
@@ -189,6 +222,7 @@ impl RobotVisitor for AllChecks {
 
     fn visit<const N: usize, const M: usize, R: Model<N, M>>(self, robot: R) -> Self::Output {
         let mut failures = consistency(&robot, self.seed);
+        failures.extend(increment_checks(&robot, self.seed));
         let mut worst: f64 = 0.0;
         for result in sample_checks(&robot, self.seed) {
             match result {

@@ -96,7 +96,7 @@ fn a_failed_window_names_where_the_decoupling_is_nearly_singular() {
         |k: usize, guess| *decoupling(&robot, &initial_state_at_rest(&robot, &z[k], &guess).unwrap()).unwrap().unscaled_singular_values.last().unwrap();
     let (at_start, at_turn) = (smallest_at(0, arm_at(-0.3)), smallest_at(400, arm_at(-1.0)));
     println!("smallest decoupling singular value {smallest:.2e} at t = {t} s; {at_turn:.2e} at the turn, {at_start:.2e} at the start");
-    assert!(smallest <= at_turn && at_turn < 1e-2 * at_start && t > 0.1 && t < 0.3, "{smallest:e} at {t}");
+    assert!(smallest <= at_turn * (1.0 + 1e-9) && at_turn < 1e-2 * at_start && t > 0.1 && t < 0.3, "{smallest:e} at {t}");
     let message = noncausal_failure(&robot, &x0, (&z, H), (4, true), &NoncausalError::Singular { t: 1.4 });
     let expected =
         format!("; the path passes near a singular decoupling at t = {t:.4} s (smallest singular value {smallest:.1e}, {at_start:.1e} at the start)");

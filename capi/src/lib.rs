@@ -216,7 +216,7 @@ pub unsafe fn create<R: Model<N, M>, const N: usize, const M: usize>(
             return FLEXDAE_NULL_ARGUMENT;
         }
         // SAFETY: the caller's contract
-        let (robot, x0, _) = match unsafe { start::<R, N, M>(parameters, guess, z0) } {
+        let (robot, x0, z0) = match unsafe { start::<R, N, M>(parameters, guess, z0) } {
             Ok(started) => started,
             Err(status) => return status,
         };
@@ -224,6 +224,7 @@ pub unsafe fn create<R: Model<N, M>, const N: usize, const M: usize>(
             return FLEXDAE_NOT_MINIMUM_PHASE;
         }
         let Ok(feedforward) = Feedforward::new(robot, h, order, x0, 0.0, Options::default()) else { return FLEXDAE_INVALID_ARGUMENT };
+        let feedforward = feedforward.with_start_reference(&z0);
         // SAFETY: checked non-NULL above
         unsafe { Handle::publish(feedforward, x0, out) }
     })

@@ -44,7 +44,7 @@ fn reference_and_torques(dir: &Path) -> (PathBuf, Vec<SVector<f64, 2>>) {
     let path = dir.join("Z.csv");
     std::fs::write(&path, format!("t,z1,z2\n{rows}")).unwrap();
     let x0 = initial_state_at_rest(&robot, &z[0], &SVector::from([0.0, 0.3, 0.0])).unwrap();
-    let mut feedforward = Feedforward::new(robot, H, ORDER, x0, 0.0, Options::default()).unwrap();
+    let mut feedforward = Feedforward::new(robot, H, ORDER, x0, 0.0, Options::default()).unwrap().with_start_reference(&z[0]);
     (path, z[1..].iter().map(|zk| feedforward.step(zk).unwrap().u).collect())
 }
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from . import kane
+from .increments import increment
 from .kane import Derivation
 
 
@@ -98,6 +99,11 @@ def _newton_functions(d: Derivation, fn) -> list[ModelFunction]:
         for j, k in enumerate(motor_rows(d))
     )) if d.q_m.numel() else ca.SX.zeros(0, 1)
     output_error = output_t - z
+    # The output constraint between samples, to the rounding of the step rather
+    # than of Gamma: the torque holds the positions' fourth difference.
+    d_q, d_cos, d_sin = ca.SX.sym("d_q", n), ca.SX.sym("d_cos", n), ca.SX.sym("d_sin", n)
+    gamma = ca.Function("gamma", [d.p.vector, d.q_a, cos_q, sin_q], [output_t], {"cse": True})
+    output_increment = increment(gamma, [d.p.vector, d.q_a, cos_q, sin_q], [None, d_q, d_cos, d_sin])[0]
     newton_inputs = state + [d.a_a, c_v, c_a, z, cos_q, sin_q]
     newton_names = state_names + ["a_a", "c_v", "c_a", "z", "cos_q", "sin_q"]
     return [
@@ -113,6 +119,10 @@ def _newton_functions(d: Derivation, fn) -> list[ModelFunction]:
            "`dr/dq_a + c_v dr/dv_a + c_a M_a` at rest, less its motion-dependent terms), "
            "`dGamma/dq_a`, and each actuated row's slope `dr_k/dq_m,j + c_v dr_k/dv_m,j` in "
            "its motor position."),
+        fn("output_increment", [d.q_a, cos_q, sin_q, d_q, d_cos, d_sin],
+           ["q_a", "cos_q", "sin_q", "d_q", "d_cos", "d_sin"], [output_increment], ["d_z"],
+           "`Gamma(q_a + d_q) - Gamma(q_a)` to the rounding of the step, not of `Gamma`, "
+           "with `cos q_a`, `sin q_a` and their increments `d_cos`, `d_sin` as inputs."),
     ]
 
 

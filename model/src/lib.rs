@@ -155,6 +155,14 @@ pub fn wrap_angle(difference: f64) -> f64 {
     }
 }
 
+/// `a + b` as the rounded sum and its rounding error, exactly (Knuth's
+/// two-sum): for quantities carried to twice the working precision.
+pub fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let sum = a + b;
+    let b_virtual = sum - a;
+    (sum, (a - (sum - b_virtual)) + (b - b_virtual))
+}
+
 /// Whether every entry is finite: a NaN or infinity makes the sum non-finite,
 /// and only then (or on overflow) are the entries looked at one by one.
 pub fn all_finite<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> bool {
@@ -202,9 +210,9 @@ pub struct DynamicsTerms<const N: usize, const M: usize> {
 }
 
 /// `cos q_a` and `sin q_a`, entry by entry: inputs of the Newton functions, so
-/// that an iteration that moves `q_a` by a tiny step can update them instead of
-/// calling the trigonometric functions again. Entries of translational DOFs
-/// are not read.
+/// that an iteration that moves `q_a` from where a step started can update
+/// them ([`TrigStep`]) instead of calling the trigonometric functions again.
+/// Entries of translational DOFs are not read.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Trig<const N: usize> {
     /// `cos q_a`.
@@ -223,17 +231,57 @@ impl<const N: usize> Trig<N> {
         trig
     }
 
-    /// The values at `q_a - step`, from those at `q_a`: the angle-difference
-    /// formulas with `cos`, `sin` of the step to second order, exact to
-    /// rounding for steps below 1e-5 (recomputed from `q_new` above that).
-    pub fn shifted(&self, step: &SVector<f64, N>, q_new: &SVector<f64, N>) -> Self {
-        if step.amax() > 1e-5 {
-            return Self::of(q_new);
+    /// The values at the end of `step`.
+    pub fn moved(&self, step: &TrigStep<N>) -> Self {
+        Self { cos: self.cos + step.d_cos, sin: self.sin + step.d_sin }
+    }
+}
+
+/// A move `d_q` of the arm positions with the increments it gives their
+/// cosines and sines, each to the rounding of the increment (not of the
+/// values): what [`Model::output_increment`] needs to give the tool's move to
+/// the rounding of the move. Entries of translational DOFs are not read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrigStep<const N: usize> {
+    /// The move of `q_a`.
+    pub d_q: SVector<f64, N>,
+    /// `cos(q_a + d_q) - cos q_a`.
+    pub d_cos: SVector<f64, N>,
+    /// `sin(q_a + d_q) - sin q_a`.
+    pub d_sin: SVector<f64, N>,
+}
+
+/// `sin d` and `cos d - 1`, each to its own rounding: a Taylor series for the
+/// small moves of one sample (its first neglected term is below 3e-22 of the
+/// value for `|d| <= 1e-2`), the half-angle form beyond.
+fn sin_and_cos_minus_one(d: f64) -> (f64, f64) {
+    if d.abs() <= 1e-2 {
+        let d2 = d * d;
+        let sin = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+        let cos_minus_one = -d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+        (sin, cos_minus_one)
+    } else {
+        let half = (d / 2.0).sin();
+        (d.sin(), -2.0 * half * half)
+    }
+}
+
+impl<const N: usize> TrigStep<N> {
+    /// The move `d_q` from the positions whose cosines and sines are `trig`.
+    pub fn of(trig: &Trig<N>, d_q: &SVector<f64, N>) -> Self {
+        let mut step = Self { d_q: *d_q, d_cos: SVector::zeros(), d_sin: SVector::zeros() };
+        for k in 0..N {
+            let (sin_d, cos_d_minus_one) = sin_and_cos_minus_one(d_q[k]);
+            // cos(q + d) - cos q = cos q (cos d - 1) - sin q sin d, and alike for sin
+            step.d_cos[k] = trig.cos[k] * cos_d_minus_one - trig.sin[k] * sin_d;
+            step.d_sin[k] = trig.sin[k] * cos_d_minus_one + trig.cos[k] * sin_d;
         }
-        let half_square = step.component_mul(step) / 2.0;
-        // cos(q - d) = cos q cos d + sin q sin d,  sin(q - d) = sin q cos d - cos q sin d
-        let cos_d = half_square.map(|h| 1.0 - h);
-        Self { cos: self.cos.component_mul(&cos_d) + self.sin.component_mul(step), sin: self.sin.component_mul(&cos_d) - self.cos.component_mul(step) }
+        step
+    }
+
+    /// The same move backwards, from its end to its start (`moved` the trig at its end).
+    pub fn reversed(&self) -> Self {
+        Self { d_q: -self.d_q, d_cos: -self.d_cos, d_sin: -self.d_sin }
     }
 }
 
@@ -287,6 +335,11 @@ pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
     /// Everything a feedforward Newton iteration needs, in one evaluation
     /// (`trig` as in [`Model::newton_residual`]).
     fn newton_system(&self, x: &State<N, M>, a_a: &SVector<f64, N>, c_v: f64, c_a: f64, z: &SVector<f64, M>, trig: &Trig<N>) -> NewtonSystem<N, M>;
+    /// `Gamma(q_a + step.d_q) - Gamma(q_a)` to the rounding of the step, not of
+    /// `Gamma` (`trig` the cosines and sines of `q_a`): the output constraint
+    /// between samples, which the torque's fourth difference needs far below
+    /// the rounding of a tool position.
+    fn output_increment(&self, q_a: &SVector<f64, N>, trig: &Trig<N>, step: &TrigStep<N>) -> SVector<f64, M>;
     /// Motor torque `u = M_m a_m - tau_m` for motor accelerations `a_m`.
     fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M>;
     /// `M_a`, `c + g + tau_a`, `tau_m` and `M_m` in one evaluation.

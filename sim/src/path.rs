@@ -29,6 +29,14 @@ impl CirclePath {
 
     /// Position and its first four time derivatives at time `t`.
     pub fn at(&self, t: f64) -> [Vector3<f64>; 5] {
+        let mut out = self.from_centre(t);
+        out[0] += self.centre;
+        out
+    }
+
+    /// [`CirclePath::at`] relative to the centre: the position to the rounding
+    /// of the radius rather than of the tool's distance from the base.
+    pub fn from_centre(&self, t: f64) -> [Vector3<f64>; 5] {
         let [q, q1, q2, q3, q4] = self.angle.at(t);
         // z = r e^{iQ}: z^(k) = P_k z with P_{k+1} = P_k' + i Q' P_k
         let p =
@@ -40,7 +48,6 @@ impl CirclePath {
             let (x, y) = (re * c - im * s, re * s + im * c);
             out[k] = (self.e1 * x + self.e2 * y) * self.radius;
         }
-        out[0] += self.centre;
         out
     }
 

@@ -1,5 +1,6 @@
 //! Rest-to-rest motion profiles `s(t)` with their first four derivatives.
 
+use flexdae_model::two_sum;
 use std::fmt;
 
 /// A rest-to-rest motion: at rest before 0 and after [`Motion::duration`].
@@ -50,11 +51,11 @@ impl Motion for PolynomialStep {
         let (x, mirrored) = if tau > 0.5 { (1.0 - tau, true) } else { (tau, false) };
         let mut out = [0.0; 5];
         for (k, slot) in out.iter_mut().enumerate() {
-            // Horner on the k-th derivative's coefficients
-            let value = self.coefficients.iter().enumerate().skip(k).rev().fold(0.0, |acc, (power, coefficient)| {
+            let derivative = self.coefficients.iter().enumerate().skip(k).map(|(power, coefficient)| {
                 let falling: f64 = (0..k).map(|i| (power - i) as f64).product();
-                acc * x + coefficient * falling
+                coefficient * falling
             });
+            let value = compensated_horner(derivative, x);
             // d^k/dtau^k [1 - p(1 - tau)] = -(-1)^k p^(k)(1 - tau)
             let value = match (mirrored, k) {
                 (false, _) => value,
@@ -74,6 +75,26 @@ impl Motion for PolynomialStep {
     fn switch_times(&self) -> Vec<f64> {
         Vec::new()
     }
+}
+
+/// `sum_i c_i x^i` (coefficients lowest power first) by compensated Horner
+/// (Graillat, Langlois and Louvet, 2005): as accurate as Horner in twice the
+/// working precision, then rounded once. A smooth step's coefficients reach
+/// 2.4e4 with alternating signs, so plain Horner leaves errors of 1e-14 of
+/// the distance that vary from sample to sample; the feedforward torque,
+/// which holds the reference's fourth difference, showed them as chatter at
+/// 0.125 ms.
+fn compensated_horner(coefficients: impl DoubleEndedIterator<Item = f64>, x: f64) -> f64 {
+    let (mut value, mut error) = (0.0, 0.0);
+    for coefficient in coefficients.rev() {
+        // value * x + coefficient, and the rounding errors of both operations
+        let product = value * x;
+        let product_error = value.mul_add(x, -product);
+        let (sum, sum_error) = two_sum(product, coefficient);
+        error = error * x + (product_error + sum_error);
+        value = sum;
+    }
+    value + error
 }
 
 /// A motion `s(t)` from rest to rest whose fourth derivative (snap) is
@@ -223,6 +244,26 @@ mod tests {
             let (a, s, b) = (p.at(t - h)[0], p.at(t), p.at(t + h)[0]);
             let jitter = (a - 2.0 * s[0] + b - h * h * s[2] - h.powi(4) / 12.0 * s[4]).abs();
             assert!(jitter < 1e-14, "t = {t}: second difference off by {jitter:.3e}");
+        }
+    }
+
+    /// `p(j / 128)` of a unit step exactly: the integer `sum_i c_i j^i 2^(7 (13 - i))`
+    /// over `2^91` (the degree-13 step's coefficients are integers), rounded once.
+    fn exact_at_dyadic(step: &PolynomialStep, j: i128) -> f64 {
+        let scaled: i128 = step.coefficients.iter().enumerate().map(|(i, c)| (*c as i128) * j.pow(i as u32) * (1i128 << (7 * (13 - i)))).sum();
+        scaled as f64 / 2f64.powi(91)
+    }
+
+    #[test]
+    fn polynomial_step_values_are_correctly_rounded() {
+        // compensated Horner: within one unit in the last place of the exact
+        // value (measured: half a unit; plain Horner missed by up to 2.3 units)
+        let step = PolynomialStep::new(1.0, 1.0, 6);
+        for j in 1..128 {
+            let (value, exact) = (step.at(j as f64 / 128.0)[0], exact_at_dyadic(&step, j));
+            // the second half is 1 - p(1 - tau): that subtraction rounds to a unit of 1
+            let unit = if j <= 64 { f64::EPSILON * exact } else { f64::EPSILON };
+            assert!((value - exact).abs() <= unit, "tau = {j}/128: {value:e} against {exact:e}");
         }
     }
 

@@ -15,6 +15,16 @@ pub fn sample_outputs<const M: usize>(path: &CirclePath, map: &OutputMap<M>, h: 
     (0..=samples).map(|k| map.outputs(&path.at(k as f64 * h)[0], false)).collect()
 }
 
+/// [`sample_outputs`] relative to the path's centre (orientation outputs as
+/// they are): what a feedforward that must be smooth at small sample times
+/// should be given. Only the moves between samples enter the feedforward
+/// after its initial state, and these then carry the rounding of the circle,
+/// not of the tool's distance from the base (1e-16 of 2 m, which at 0.125 ms
+/// shows in the torque).
+pub fn sample_offsets<const M: usize>(path: &CirclePath, map: &OutputMap<M>, h: f64, samples: usize) -> Vec<SVector<f64, M>> {
+    (0..=samples).map(|k| map.outputs(&path.from_centre(k as f64 * h)[0], false)).collect()
+}
+
 /// What a feedforward gives the motor controllers, one entry per sample.
 #[derive(Debug, Clone)]
 pub struct References<const M: usize> {

@@ -1,8 +1,8 @@
 //! The real-time feedforward: one BDF step per control sample.
 
 use crate::bdf::{self, MAX_ORDER};
-use crate::positions::{self, Affine, NewtonCache, NewtonSettings, RowRoles, SolveFailure};
-use flexdae_model::{Model, State, all_finite};
+use crate::positions::{self, Affine, NewtonCache, NewtonSettings, OutputTarget, RowRoles, SolveFailure};
+use flexdae_model::{Model, State, Trig, all_finite, two_sum};
 use nalgebra::SVector;
 use std::fmt;
 
@@ -108,41 +108,57 @@ pub struct Sample<const N: usize, const M: usize> {
     pub refreshes: usize,
 }
 
-/// Solved states kept: the BDF of order `MAX_ORDER` reads that many, the
+/// Solved samples kept: the BDF of order `MAX_ORDER` reads that many, the
 /// predictor of degree `MAX_ORDER` one more.
 const HISTORY: usize = MAX_ORDER + 1;
 
-/// The last `HISTORY` solved states in a ring.
+/// One solved sample as the next steps read it.
+#[derive(Debug, Clone, Copy)]
+struct Solved<const N: usize, const M: usize> {
+    state: State<N, M>,
+    /// What `state.q_a` leaves out: the arm positions are `q_a + q_a_low`, to
+    /// twice the working precision, so that the moves add up exactly.
+    q_a_low: SVector<f64, N>,
+    /// The arm's move from the sample before.
+    arm_move: SVector<f64, N>,
+}
+
+/// The last `HISTORY` solved samples in a ring.
 #[derive(Debug, Clone, Copy)]
 struct History<const N: usize, const M: usize> {
-    states: [State<N, M>; HISTORY],
-    /// Where the newest state is.
+    samples: [Solved<N, M>; HISTORY],
+    /// Where the newest sample is.
     newest: usize,
     /// How many entries are real (the rest repeat the oldest).
     len: usize,
 }
 
 impl<const N: usize, const M: usize> History<N, M> {
-    fn push(&mut self, x: State<N, M>) {
+    fn push(&mut self, sample: Solved<N, M>) {
         self.newest = (self.newest + HISTORY - 1) % HISTORY;
-        self.states[self.newest] = x;
+        self.samples[self.newest] = sample;
         self.len = (self.len + 1).min(HISTORY);
     }
 
-    /// The state `j` samples back (0: the newest).
-    fn back(&self, j: usize) -> &State<N, M> {
-        &self.states[(self.newest + j) % HISTORY]
+    /// The sample `j` back (0: the newest).
+    fn back(&self, j: usize) -> &Solved<N, M> {
+        &self.samples[(self.newest + j) % HISTORY]
     }
 
-    /// The degree-`degree` polynomial through the newest positions, at the next sample.
+    /// The degree-`degree` polynomial through the newest positions, at the
+    /// next sample: the arm's move there and the motor positions. With `w` the
+    /// extrapolation weights, the move is `sum_j w_j q_{n-j} - q_n =
+    /// sum_i (w_0 + .. + w_i - 1) (q_{n-i} - q_{n-i-1})`.
     fn extrapolate(&self, degree: usize) -> (SVector<f64, N>, SVector<f64, M>) {
         let w = bdf::extrapolation(degree);
-        let (mut q_a, mut q_m) = (SVector::<f64, N>::zeros(), SVector::<f64, M>::zeros());
+        let (mut arm_move, mut q_m) = (SVector::<f64, N>::zeros(), SVector::<f64, M>::zeros());
+        let mut partial = 0.0;
         for (j, weight) in w.iter().enumerate().take(degree + 1) {
-            q_a += self.back(j).q_a * *weight;
-            q_m += self.back(j).q_m * *weight;
+            partial += *weight;
+            arm_move += self.back(j).arm_move * (partial - 1.0);
+            q_m += self.back(j).state.q_m * *weight;
         }
-        (q_a, q_m)
+        (arm_move, q_m)
     }
 }
 
@@ -184,7 +200,23 @@ pub struct Feedforward<R, const N: usize, const M: usize> {
     predictor: PredictorDegree,
     cache: NewtonCache<N, M>,
     t: f64,
+    /// The reference the last sample met, where the next one's move starts.
+    reference: SVector<f64, M>,
+    /// `Gamma(q_a) - Z` of the initial state (the reference's frame may be
+    /// any, [`Feedforward::with_start_reference`]).
+    start_offset: SVector<f64, M>,
+    /// The tool's miss of the reference at the last sample, less the start's.
+    miss: SVector<f64, M>,
 }
+
+/// The share of the tool's miss of the reference that a step makes up. A
+/// step meets the reference's move to the rounding of the move, but the miss
+/// itself is known only to the rounding of a tool position 2 m out: made up
+/// whole each step, it would bring that rounding back into the torque; left
+/// alone, it would drift by what the kept Newton matrix leaves of each step
+/// (some 1e-17). A sixty-fourth keeps it bounded and the rounding it adds to
+/// a move below that of a reference given relative to a path's centre.
+const MISS_FEEDBACK: f64 = 1.0 / 64.0;
 
 /// Why a solver could not be constructed.
 #[derive(Debug, Clone, PartialEq)]
@@ -231,9 +263,22 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             Startup::AtRest => HISTORY,
             Startup::RampUp => 1,
         };
-        let history = History { states: [x0; HISTORY], newest: 0, len };
+        let sample = Solved { state: x0, q_a_low: SVector::zeros(), arm_move: SVector::zeros() };
+        let history = History { samples: [sample; HISTORY], newest: 0, len };
         let predictor = PredictorDegree { degree: 4, probe_higher: true };
-        Ok(Self { robot, roles, h, order, options, history, predictor, cache: NewtonCache::empty(), t: t0 })
+        let reference = robot.output(&x0.q_a);
+        let cache = NewtonCache::empty();
+        let zero = SVector::zeros();
+        Ok(Self { robot, roles, h, order, options, history, predictor, cache, t: t0, reference, start_offset: zero, miss: zero })
+    }
+
+    /// The reference the initial state meets, `Z_d(t_0)`, from which the
+    /// first step's reference moves (`Gamma(x0.q_a)` unless set). Setting it
+    /// takes the initial state's own rounding off the first move.
+    pub fn with_start_reference(mut self, z0: &SVector<f64, M>) -> Self {
+        self.reference = *z0;
+        self.start_offset = self.roles.wrapped(self.robot.output(&self.history.back(0).state.q_a) - z0);
+        self
     }
 
     /// The robot model.
@@ -248,7 +293,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
 
     /// The last solved state.
     pub fn state(&self) -> &State<N, M> {
-        self.history.back(0)
+        &self.history.back(0).state
     }
 
     /// Sample time.
@@ -258,49 +303,82 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
 
     /// Solve the sample `t + h` for the reference `z_next = Z_d(t + h)`.
     pub fn step(&mut self, z_next: &SVector<f64, M>) -> Result<Sample<N, M>, StepError> {
+        if !all_finite(z_next) {
+            return Err(StepError::NotFinite { t: self.t + self.h, what: "reference" });
+        }
+        self.step_by(&self.roles.wrapped(z_next - self.reference))
+    }
+
+    /// Solve the sample `t + h` for a reference that moves by `dz` from the
+    /// last: for a path whose moves are known to better than the rounding of
+    /// its positions (the torque holds their fourth difference, so at small
+    /// sample times the rounding of a tool position 2 m out shows in it).
+    pub fn step_by(&mut self, dz: &SVector<f64, M>) -> Result<Sample<N, M>, StepError> {
         let t = self.t + self.h;
-        if !z_next.iter().all(|v| v.is_finite()) {
+        if !all_finite(dz) {
             return Err(StepError::NotFinite { t, what: "reference" });
         }
-        let order = self.order.min(self.history.len);
-        let alpha = bdf::coefficients(order);
-        let past = &self.history;
-        let (mut hq_a, mut hv_a) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
-        let (mut hq_m, mut hv_m) = (SVector::<f64, M>::zeros(), SVector::<f64, M>::zeros());
-        for j in 0..order {
-            let (x, a) = (past.back(j), alpha[j + 1]);
-            hq_a += x.q_a * a;
-            hv_a += x.v_a * a;
-            hq_m += x.q_m * a;
-            hv_m += x.v_m * a;
-        }
-        let (h, a0) = (self.h, alpha[0]);
-        let affine = Affine { c_v: a0 / h, c_a: (a0 / h) * (a0 / h), b_v: hq_a / h, b_a: (hq_a * (a0 / h) + hv_a) / h, b_vm: hq_m / h };
+        let (affine, hv_m) = self.bdf_terms();
+        let from = self.history.back(0);
+        let trig = Trig::of(&from.state.q_a);
+        let z = self.reference + dz;
+        let target = OutputTarget::Moved { trig: &trig, change: dz - self.miss * MISS_FEEDBACK, z: &z };
 
         // predictor: the polynomial through the last positions
         let (degree, tried) = self.predictor.pair(self.history.len);
-        let (q_a, q_m) = past.extrapolate(degree);
-        let alternative = (tried != degree).then(|| past.extrapolate(tried).0);
+        let (arm_move, q_m) = self.history.extrapolate(degree);
+        let alternative = (tried != degree).then(|| self.history.extrapolate(tried).0);
 
         // a failed step may leave a refreshed Newton matrix behind: it is only an
         // aid to the next iteration, not part of the solution
-        let solved = positions::solve(&self.robot, &self.roles, &affine, z_next, q_a, q_m, &self.options.newton, &mut self.cache)
+        let solved = positions::solve(&self.robot, &self.roles, &affine, &target, arm_move, q_m, &self.options.newton, &mut self.cache)
             .map_err(|f| StepError::from_failure(t, f))?;
         let x = solved.state;
-        let a_m = (x.v_m * a0 + hv_m) / h;
+        let a_m = x.v_m * affine.c_v + hv_m / self.h;
         let u = self.robot.motor_torque(&x, &a_m);
         if !all_finite(&u) || !x.is_finite() {
             return Err(StepError::NotFinite { t, what: "solution" });
         }
         if let Some(alternative) = alternative
-            && (x.q_a - alternative).amax() < (x.q_a - q_a).amax()
+            && (solved.arm_move - alternative).amax() < (solved.arm_move - arm_move).amax()
         {
             self.predictor.degree = tried;
         }
         self.predictor.probe_higher = !self.predictor.probe_higher;
-        self.history.push(x);
+        let q_a_low = SVector::from_fn(|k, _| two_sum(from.state.q_a[k], from.q_a_low[k] + solved.arm_move[k]).1);
+        self.history.push(Solved { state: x, q_a_low, arm_move: solved.arm_move });
+        self.reference = z;
+        self.miss = solved.output_error - self.start_offset;
         self.t = t;
         Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations, refreshes: solved.refreshes })
+    }
+
+    /// The BDF formulas of the next sample in the arm's move from the last
+    /// (`h v = sum_j alpha_j q_{n+1-j} = sum_i (alpha_0 + .. + alpha_i) times the
+    /// move i samples back`), and `h` times the motors' acceleration less its
+    /// term in their speed.
+    fn bdf_terms(&self) -> (Affine<N, M>, SVector<f64, M>) {
+        let order = self.order.min(self.history.len);
+        let alpha = bdf::coefficients(order);
+        let past = &self.history;
+        let (mut h_v, mut h_a) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
+        let (mut hq_m, mut hv_m) = (SVector::<f64, M>::zeros(), SVector::<f64, M>::zeros());
+        let mut partial = alpha[0];
+        for j in 0..order {
+            let (sample, a) = (past.back(j), alpha[j + 1]);
+            if j + 1 < order {
+                partial += a;
+                h_v += sample.arm_move * partial;
+            }
+            h_a += sample.state.v_a * a;
+            hq_m += sample.state.q_m * a;
+            hv_m += sample.state.v_m * a;
+        }
+        let newest = past.back(0);
+        let (h, c_v) = (self.h, alpha[0] / self.h);
+        let b_v = h_v / h;
+        let affine = Affine { from: newest.state.q_a, from_low: newest.q_a_low, c_v, c_a: c_v * c_v, b_v, b_a: b_v * c_v + h_a / h, b_vm: hq_m / h };
+        (affine, hv_m)
     }
 }
 
@@ -391,7 +469,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         let start = z0[0] - z0[1] * (run_in / 2.0);
         let reference = run_in_polynomial(&start, z0, run_in);
         let x0 = crate::initial_state_at_rest(&robot, &start, guess).map_err(MovingStartError::Rest)?;
-        let mut ffw = Self::new(robot, h, order, x0, t0 - run_in, Options { startup: Startup::AtRest, ..options }).map_err(MovingStartError::Setup)?;
+        let mut ffw = Self::new(robot, h, order, x0, t0 - run_in, Options { startup: Startup::AtRest, ..options })
+            .map_err(MovingStartError::Setup)?
+            .with_start_reference(&start);
         let steps = steps as usize;
         for k in 1..=steps {
             let z = if k == steps { z0[0] } else { reference(k as f64 / steps as f64) };

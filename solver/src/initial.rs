@@ -1,6 +1,6 @@
 //! Consistent initial conditions.
 
-use crate::positions::{self, Affine, NewtonCache, NewtonSettings, RowRoles, SolveFailure};
+use crate::positions::{self, Affine, NewtonCache, NewtonSettings, OutputTarget, RowRoles, SolveFailure};
 use flexdae_model::{Model, State};
 use nalgebra::SVector;
 use std::fmt;
@@ -52,5 +52,7 @@ pub fn initial_state_at_rest<const N: usize, const M: usize, R: Model<N, M>>(
     let q_m = SVector::<f64, M>::from_fn(|j, _| guess[roles.motor_dof[j]]);
     // a fresh matrix every iteration: full Newton from a possibly far guess
     let settings = NewtonSettings { tolerance: 1e-14, max_iterations: 100, max_step: 0.2, refresh_contraction: 0.0 };
-    positions::solve(robot, &roles, &Affine::at_rest(), z0, *guess, q_m, &settings, &mut NewtonCache::empty()).map(|s| s.state).map_err(InitialError::Unsolved)
+    positions::solve(robot, &roles, &Affine::at_rest(), &OutputTarget::At(z0), *guess, q_m, &settings, &mut NewtonCache::empty())
+        .map(|s| s.state)
+        .map_err(InitialError::Unsolved)
 }

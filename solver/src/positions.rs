@@ -5,27 +5,40 @@
 //! `N - M` elastic rows of the arm residual and the `M` output constraints
 //! `Gamma(q_a) = Z_d` form `N` equations in `q_a` alone; each `q_m` then
 //! follows from its own actuated row (in closed form for a linear gearbox).
-//! Velocities and accelerations are affine in the unknown positions:
-//! `v = c_v q + b_v`, `a = c_a q + b_a` (the BDF formulas for a step, all zero
-//! for a static solve).
+//! Velocities and accelerations are affine in the unknowns: for a step, the
+//! arm's move `d` from the last sample, `v = c_v d + b_v`, `a = c_a d + b_a`
+//! (the BDF formulas written in the samples' moves); for a static solve the
+//! positions themselves, all slopes zero. A step's output constraint is the
+//! move of the tool, `Gamma(q + d) - Gamma(q) = Z_{n+1} - Z_n`
+//! ([`Model::output_increment`]), so that its rounding scales with the move:
+//! the motor torque holds the fourth difference of the positions, and at
+//! 0.125 ms the rounding of a tool position 2 m out (1e-16 of it) would show
+//! in it as chatter.
 //!
 //! The iteration is a simplified Newton: the factored matrix of one evaluation
 //! of [`Model::newton_system`] is kept while it contracts well, across
 //! iterations and steps, and each iteration costs one
-//! [`Model::newton_residual`]. The iteration stops once the estimated
+//! [`Model::newton_residual`] (and, for a step, one
+//! [`Model::output_increment`]). The iteration stops once the estimated
 //! remaining error `theta / (1 - theta) |dq|` is below the tolerance, `theta`
 //! being the contraction of the last two steps, or once the steps stop
-//! shrinking at the positions' rounding floor: with a good predictor, two
-//! residual evaluations per sample even at the floor.
+//! shrinking at the rounding floor: with a good predictor, two residual
+//! evaluations per sample even at the floor.
 
 use crate::linalg::Lu;
-use flexdae_model::{Model, NewtonSystem, State, Trig, all_finite, wrap_angle};
+use flexdae_model::{Model, NewtonSystem, State, Trig, TrigStep, all_finite, wrap_angle};
 use nalgebra::{SMatrix, SVector};
 
-/// `v = c_v q + b_v` and `a = c_a q + b_a` for the arm and `v_m = c_v q_m + b_vm`
-/// for the motors.
+/// The arm positions as a move `d` from where the last sample left them,
+/// `q_a = from + d`, with `v_a = c_v d + b_v` and `a_a = c_a d + b_a`; the
+/// motors' speeds `v_m = c_v q_m + b_vm`. A step's BDF formulas are written in
+/// the moves of the samples, so that rounding scales with the moves, not with
+/// the positions: the torque holds their fourth difference.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Affine<const N: usize, const M: usize> {
+    /// Where the move starts: `from + from_low` to twice the working precision.
+    pub from: SVector<f64, N>,
+    pub from_low: SVector<f64, N>,
     pub c_v: f64,
     pub c_a: f64,
     pub b_v: SVector<f64, N>,
@@ -34,15 +47,34 @@ pub(crate) struct Affine<const N: usize, const M: usize> {
 }
 
 impl<const N: usize, const M: usize> Affine<N, M> {
-    /// Zero velocities and accelerations, whatever the positions.
+    /// Zero velocities and accelerations, whatever the positions, and moves
+    /// from zero (the move is the position).
     pub fn at_rest() -> Self {
-        Self { c_v: 0.0, c_a: 0.0, b_v: SVector::zeros(), b_a: SVector::zeros(), b_vm: SVector::zeros() }
+        let zero = SVector::zeros();
+        Self { from: zero, from_low: zero, c_v: 0.0, c_a: 0.0, b_v: zero, b_a: zero, b_vm: SVector::zeros() }
     }
 
-    fn state(&self, q_a: &SVector<f64, N>, q_m: &SVector<f64, M>) -> (State<N, M>, SVector<f64, N>) {
-        let x = State { q_a: *q_a, q_m: *q_m, v_a: q_a * self.c_v + self.b_v, v_m: q_m * self.c_v + self.b_vm };
-        (x, q_a * self.c_a + self.b_a)
+    /// The arm positions after the move `d`.
+    fn positions(&self, d: &SVector<f64, N>) -> SVector<f64, N> {
+        self.from + (self.from_low + d)
     }
+
+    fn state(&self, d: &SVector<f64, N>, q_m: &SVector<f64, M>) -> (State<N, M>, SVector<f64, N>) {
+        let x = State { q_a: self.positions(d), q_m: *q_m, v_a: d * self.c_v + self.b_v, v_m: q_m * self.c_v + self.b_vm };
+        (x, d * self.c_a + self.b_a)
+    }
+}
+
+/// What the output constraint asks of the arm positions.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum OutputTarget<'a, const N: usize, const M: usize> {
+    /// `Gamma(q_a) = z` (a static solve).
+    At(&'a SVector<f64, M>),
+    /// `Gamma(from + d) - Gamma(from) = change`, met to the rounding of the
+    /// move ([`Model::output_increment`]); `trig` holds the cosines and sines
+    /// at [`Affine::from`], `z` the reference there (only for the solution's
+    /// [`Solved::output_error`]).
+    Moved { trig: &'a Trig<N>, change: SVector<f64, M>, z: &'a SVector<f64, M> },
 }
 
 /// Which rows of the arm residual are which: the DOF each motor drives, and
@@ -212,70 +244,118 @@ impl<const N: usize, const M: usize> NewtonCache<N, M> {
 pub(crate) struct Solved<const N: usize, const M: usize> {
     pub state: State<N, M>,
     pub a_a: SVector<f64, N>,
+    /// The arm's move from [`Affine::from`].
+    pub arm_move: SVector<f64, N>,
+    /// `Gamma(q_a) - z` at the last evaluation (angles the short way).
+    pub output_error: SVector<f64, M>,
     pub iterations: usize,
     /// Iterations that built a new Newton matrix.
     pub refreshes: usize,
 }
+
+/// A step's moves are converged to this fraction of themselves (`2^9` times
+/// the rounding unit) where the torque is most sensitive ([`SENSITIVE_C_V`]).
+/// On a C^6 turn of the paper's circle (BDF 1 to 4, 0.125 to 0.5 ms) the
+/// torque's smoothness was the same at 8, 512 and 4096 times the rounding
+/// unit, while the residual evaluations per step fell from 2.5-3.2 to
+/// 2.0-2.1 between the first two.
+const MOVE_FLOOR: f64 = 512.0 * f64::EPSILON;
+
+/// `c_v = alpha_0 / h` of BDF 2 at 0.125 ms, the shortest sample time a
+/// controller uses: above it [`MOVE_FLOOR`] applies as it is.
+const SENSITIVE_C_V: f64 = 1.5 / 1.25e-4;
 
 /// Relative step size below which a fresh Newton matrix that no longer
 /// contracts is taken to be at the rounding floor of a badly conditioned robot.
 const ILL_CONDITIONED_FLOOR: f64 = 1e-12;
 
 /// Where the iteration on the arm positions stopped.
-struct ArmPositions<const N: usize> {
-    q_a: SVector<f64, N>,
+struct ArmPositions<const N: usize, const M: usize> {
+    /// The move from [`Affine::from`].
+    arm_move: SVector<f64, N>,
     /// The residual of the last evaluation, before the last step.
     r: SVector<f64, N>,
+    /// `Gamma(q_a) - z` of the last evaluation, before the last step.
+    output_error: SVector<f64, M>,
     last_step: SVector<f64, N>,
-    /// `cos`, `sin` of `q_a + last_step` (the last evaluation's).
+    /// `cos`, `sin` of `q_a` before the last step (the last evaluation's).
     trig: Trig<N>,
     iterations: usize,
     refreshes: usize,
 }
 
-/// Solve the elastic rows and output constraints for `q_a`, starting from
-/// `q_a`, then each actuated row for its `q_m`, starting from `q_m`.
+/// Solve the elastic rows and output constraints for the arm's move, starting
+/// from `arm_move`, then each actuated row for its `q_m`, starting from `q_m`.
 #[allow(clippy::too_many_arguments)] // the pieces of one solve, each distinct
 pub(crate) fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     roles: &RowRoles<N, M>,
     affine: &Affine<N, M>,
-    z: &SVector<f64, M>,
-    q_a: SVector<f64, N>,
+    target: &OutputTarget<'_, N, M>,
+    arm_move: SVector<f64, N>,
     q_m: SVector<f64, M>,
     settings: &NewtonSettings,
     cache: &mut NewtonCache<N, M>,
 ) -> Result<Solved<N, M>, SolveFailure> {
-    let problem = StepProblem { robot, roles, affine, z };
-    let arm = arm_positions(&problem, q_a, &q_m, settings, cache)?;
+    let problem = StepProblem { robot, roles, affine, target };
+    let arm = arm_positions(&problem, arm_move, &q_m, settings, cache)?;
     let q_m = motor_positions(&problem, &arm, q_m, settings, cache)?;
-    let (state, a_a) = affine.state(&arm.q_a, &q_m);
-    Ok(Solved { state, a_a, iterations: arm.iterations, refreshes: arm.refreshes })
+    let (state, a_a) = affine.state(&arm.arm_move, &q_m);
+    Ok(Solved { state, a_a, arm_move: arm.arm_move, output_error: arm.output_error, iterations: arm.iterations, refreshes: arm.refreshes })
 }
 
-/// What one step solves: the robot, its rows, the affine BDF state and the reference.
+/// What one step solves: the robot, its rows, the affine BDF state and what
+/// the outputs must do.
 struct StepProblem<'a, R, const N: usize, const M: usize> {
     robot: &'a R,
     roles: &'a RowRoles<N, M>,
     affine: &'a Affine<N, M>,
-    z: &'a SVector<f64, M>,
+    target: &'a OutputTarget<'a, N, M>,
+}
+
+/// One evaluation of the position equations.
+struct Evaluation<const N: usize, const M: usize> {
+    /// The arm residual.
+    r: SVector<f64, N>,
+    /// `Gamma(q_a) - z`, angles the short way.
+    output_error: SVector<f64, M>,
+    /// The equations the matrix solves: scaled elastic rows, then the outputs.
+    equations: SVector<f64, N>,
+    /// Whether a fresh matrix was built.
+    fresh: bool,
 }
 
 impl<R: Model<N, M>, const N: usize, const M: usize> StepProblem<'_, R, N, M> {
-    /// The arm residual and the equations the matrix solves at `q_a` (the
-    /// motors at `q_m`); with no matrix in `cache`, a fresh one is evaluated
-    /// and factorised (`true`).
+    /// The cosines and sines after the move `arm_move`, and for a step their
+    /// increments from where it started.
+    fn trig(&self, arm_move: &SVector<f64, N>) -> (Trig<N>, Option<TrigStep<N>>) {
+        match self.target {
+            OutputTarget::At(_) => (Trig::of(&self.affine.positions(arm_move)), None),
+            OutputTarget::Moved { trig, .. } => {
+                let step = TrigStep::of(trig, arm_move);
+                (trig.moved(&step), Some(step))
+            }
+        }
+    }
+
+    /// The equations at the move `arm_move` (the motors at `q_m`, `trig` the
+    /// cosines and sines there and `step` their increments, as
+    /// [`StepProblem::trig`] gives them); with no matrix in `cache`, a fresh
+    /// one is evaluated and factorised.
     fn equations(
         &self,
-        q_a: &SVector<f64, N>,
+        arm_move: &SVector<f64, N>,
         q_m: &SVector<f64, M>,
-        trig: &Trig<N>,
+        (trig, step): &(Trig<N>, Option<TrigStep<N>>),
         cache: &mut NewtonCache<N, M>,
         iterations: usize,
-    ) -> Result<(SVector<f64, N>, SVector<f64, N>, bool), SolveFailure> {
-        let (x, a_a) = self.affine.state(q_a, q_m);
+    ) -> Result<Evaluation<N, M>, SolveFailure> {
+        let (x, a_a) = self.affine.state(arm_move, q_m);
+        let z = match self.target {
+            OutputTarget::At(z) | OutputTarget::Moved { z, .. } => *z,
+        };
         let (r, output_error, fresh) = if cache.inverse.is_none() {
-            let system = self.robot.newton_system(&x, &a_a, self.affine.c_v, self.affine.c_a, self.z, trig);
+            let system = self.robot.newton_system(&x, &a_a, self.affine.c_v, self.affine.c_a, z, trig);
             if !all_finite(&system.r) || !all_finite(&system.newton_matrix) {
                 return Err(SolveFailure::NotFinite { iterations });
             }
@@ -284,13 +364,36 @@ impl<R: Model<N, M>, const N: usize, const M: usize> StepProblem<'_, R, N, M> {
             }
             (system.r, system.output_error, true)
         } else {
-            let (r, output_error) = self.robot.newton_residual(&x, &a_a, self.z, trig);
-            if !all_finite(&r) || !all_finite(&output_error) {
-                return Err(SolveFailure::NotFinite { iterations });
-            }
+            let (r, output_error) = self.robot.newton_residual(&x, &a_a, z, trig);
             (r, output_error, false)
         };
-        Ok((r, cache.equations(self.roles, &r, &self.roles.wrapped(output_error)), fresh))
+        let output_error = self.roles.wrapped(output_error);
+        let output_rows = match (self.target, step) {
+            (OutputTarget::Moved { trig: from, change, .. }, Some(step)) => self.robot.output_increment(&self.affine.from, from, step) - change,
+            _ => output_error,
+        };
+        if !all_finite(&r) || !all_finite(&output_rows) || !all_finite(&output_error) {
+            return Err(SolveFailure::NotFinite { iterations });
+        }
+        Ok(Evaluation { r, output_error, equations: cache.equations(self.roles, &r, &output_rows), fresh })
+    }
+
+    /// The size below which a step needs no estimate of what is left: the
+    /// positions' rounding for a static solve. For a step, whose BDF formulas
+    /// and output constraint are written in moves, [`MOVE_FLOOR`] of the move
+    /// at the torque's most sensitive setting, looser as `c_v^-3` below it
+    /// (the torque's sensitivity to a position error falls as `c_v^4`, a
+    /// move grows as `1 / c_v`), and never looser than the positions' rounding
+    /// nor tighter than that of their two-word sum.
+    fn rounding(&self, arm_move: &SVector<f64, N>, positions: f64) -> f64 {
+        let positions_rounding = 8.0 * f64::EPSILON * positions;
+        match self.target {
+            OutputTarget::At(_) => positions_rounding,
+            OutputTarget::Moved { .. } => {
+                let looser = (SENSITIVE_C_V / self.affine.c_v).powi(3).max(1.0);
+                (MOVE_FLOOR * looser * arm_move.amax()).min(positions_rounding).max(f64::EPSILON * positions_rounding)
+            }
+        }
     }
 }
 
@@ -327,21 +430,30 @@ struct Steps {
     last_size: f64,
 }
 
+/// The scales a step's size is judged by.
+#[derive(Debug, Clone, Copy)]
+struct Scales {
+    /// `max(1, |q_a|_inf)`: what the tolerance is relative to.
+    positions: f64,
+    /// The rounding floor of the unknowns ([`StepProblem::rounding`]).
+    rounding: f64,
+}
+
 impl Steps {
-    /// Whether a step of `size` to positions of magnitude `scale` ends the
-    /// iteration; drops the kept matrix of `cache` when it converges slowly.
+    /// Whether a step of `size` ends the iteration; drops the kept matrix of
+    /// `cache` when it converges slowly.
     fn converged<const N: usize, const M: usize>(
         &mut self,
         size: f64,
-        scale: f64,
+        scales: Scales,
         iterations: usize,
         settings: &NewtonSettings,
         cache: &mut NewtonCache<N, M>,
     ) -> bool {
-        let tolerance = settings.tolerance * scale;
+        let tolerance = settings.tolerance * scales.positions;
         // a step this small needs no estimate of what is left; nor one at the
-        // rounding level of the positions, which iterating cannot shrink
-        let rounding = 8.0 * f64::EPSILON * scale;
+        // rounding level of the unknowns, which iterating cannot shrink
+        let rounding = scales.rounding;
         let mut converged = size <= (tolerance * 1e-2).max(rounding);
         if let Some(before) = self.previous {
             let theta = size / before;
@@ -359,15 +471,16 @@ impl Steps {
             converged |= theta < 1.0 && size * theta / (1.0 - theta) <= tolerance.max(rounding);
             // a badly conditioned robot's floor lies higher: there a fresh
             // matrix that no longer contracts says the steps are rounding
-            converged |= self.after_refresh && theta >= 0.5 && size <= ILL_CONDITIONED_FLOOR * scale;
+            converged |= self.after_refresh && theta >= 0.5 && size <= ILL_CONDITIONED_FLOOR * scales.positions;
         }
         // at the rounding floor the steps jitter instead of shrinking (the
-        // residual's own rounding through the matrix, a few times that of the
-        // positions): a tolerance below the floor gets the floor, not a
-        // failure (with a kept matrix from the step before; with a fresh
-        // one, from the last step whatever its matrix)
+        // residual's own rounding through the matrix: for a step's moves, that
+        // of the arm residual's terms, below the positions' own): a tolerance
+        // below the floor gets the floor, not a failure (with a kept matrix
+        // from the step before; with a fresh one, from the last step whatever
+        // its matrix)
         let before = self.previous.unwrap_or(self.last_size);
-        converged |= size >= 0.5 * before && size <= 16.0 * rounding;
+        converged |= size >= 0.5 * before && size <= 128.0 * f64::EPSILON * scales.positions;
         self.last_size = size;
         converged
     }
@@ -383,18 +496,17 @@ impl Steps {
 /// The simplified Newton iteration on the elastic rows and outputs, the motors at `q_m`.
 fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
     problem: &StepProblem<'_, R, N, M>,
-    mut q_a: SVector<f64, N>,
+    mut arm_move: SVector<f64, N>,
     q_m: &SVector<f64, M>,
     settings: &NewtonSettings,
     cache: &mut NewtonCache<N, M>,
-) -> Result<ArmPositions<N>, SolveFailure> {
+) -> Result<ArmPositions<N, M>, SolveFailure> {
     if cache.c_v != problem.affine.c_v {
         cache.inverse = None;
     }
     let (mut iterations, mut refreshes) = (0, 0);
     let mut steps = Steps { previous: None, fresh: false, after_refresh: false, last_size: f64::INFINITY };
     let mut last_step = SVector::<f64, N>::zeros();
-    let mut trig = Trig::of(&q_a);
     loop {
         if iterations == settings.max_iterations {
             return Err(SolveFailure::NotConverged { iterations, residual: last_step.amax() });
@@ -403,18 +515,21 @@ fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
         if settings.refresh_contraction <= 0.0 {
             cache.inverse = None;
         }
-        let (r, f, fresh) = problem.equations(&q_a, q_m, &trig, cache, iterations)?;
-        if fresh {
+        let point = problem.trig(&arm_move);
+        let evaluation = problem.equations(&arm_move, q_m, &point, cache, iterations)?;
+        if evaluation.fresh {
             refreshes += 1;
             (steps.fresh, steps.previous) = (true, None);
         }
-        let (step, size) = newton_step(cache, &f, settings, iterations)?;
-        q_a -= step;
+        let (step, size) = newton_step(cache, &evaluation.equations, settings, iterations)?;
+        arm_move -= step;
         last_step = step;
-        if steps.converged(size, q_a.amax().max(1.0), iterations, settings, cache) && size <= settings.max_step {
-            return Ok(ArmPositions { q_a, r, last_step, trig, iterations, refreshes });
+        let positions = problem.affine.positions(&arm_move).amax().max(1.0);
+        let scales = Scales { positions, rounding: problem.rounding(&arm_move, positions) };
+        if steps.converged(size, scales, iterations, settings, cache) && size <= settings.max_step {
+            let Evaluation { r, output_error, .. } = evaluation;
+            return Ok(ArmPositions { arm_move, r, output_error, last_step, trig: point.0, iterations, refreshes });
         }
-        trig = trig.shifted(&step, &q_a);
         steps.next(size);
     }
 }
@@ -424,17 +539,17 @@ fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
 /// tolerance), then, for a nonlinear gearbox, each row's own iteration.
 fn motor_positions<const N: usize, const M: usize, R: Model<N, M>>(
     problem: &StepProblem<'_, R, N, M>,
-    arm: &ArmPositions<N>,
+    arm: &ArmPositions<N, M>,
     mut q_m: SVector<f64, M>,
     settings: &NewtonSettings,
     cache: &NewtonCache<N, M>,
 ) -> Result<SVector<f64, M>, SolveFailure> {
-    let StepProblem { robot, roles, affine, z } = problem;
-    let (q_a, iterations) = (arm.q_a, arm.iterations);
+    let StepProblem { robot, roles, affine, .. } = problem;
+    let iterations = arm.iterations;
     let r_final = arm.r - cache.newton_matrix * arm.last_step;
     let mut r_k = SVector::<f64, M>::from_fn(|j, _| r_final[roles.motor_dof[j]]);
     // the motor rows' own iteration evaluates at the final q_a
-    let trig = if R::INFO.linear_gearboxes { arm.trig } else { arm.trig.shifted(&arm.last_step, &q_a) };
+    let trig = if R::INFO.linear_gearboxes { arm.trig } else { problem.trig(&arm.arm_move).0 };
     // a nonlinear gearbox's slope moves with its deflection (a soft-then-stiff
     // one by 3x): after the cached one, each step takes the slope where it is
     let mut slopes = cache.motor_slopes;
@@ -453,8 +568,8 @@ fn motor_positions<const N: usize, const M: usize, R: Model<N, M>>(
         if motor_iteration + 1 == settings.max_iterations {
             return Err(SolveFailure::NotConverged { iterations, residual: delta.amax() });
         }
-        let (x, a_a) = affine.state(&q_a, &q_m);
-        let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, z, &trig);
+        let (x, a_a) = affine.state(&arm.arm_move, &q_m);
+        let system = robot.newton_system(&x, &a_a, affine.c_v, affine.c_a, &SVector::zeros(), &trig);
         r_k = SVector::from_fn(|j, _| system.r[roles.motor_dof[j]]);
         slopes = system.motor_slopes;
     }

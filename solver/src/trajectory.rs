@@ -56,6 +56,12 @@ impl<const N: usize, const M: usize> std::error::Error for TrajectoryError<N, M>
 /// Solve the feedforward for `references[k] = Z_d(t_0 + k h)`, `k >= 1`
 /// (`references[0]` is the initial tool position, which `x0` must match), the
 /// robot at rest in `x0` before `t_0` unless `options` say otherwise.
+///
+/// After the initial state only the moves `references[k] - references[k-1]`
+/// enter, so the references may be given relative to any origin: a nearby
+/// one (the path's centre) keeps their rounding that of the path, not of the
+/// tool's distance from the base, which at small sample times shows in the
+/// torque ([`Feedforward::step_by`]).
 pub fn solve_trajectory<R: Model<N, M>, const N: usize, const M: usize>(
     robot: R,
     h: f64,
@@ -67,6 +73,9 @@ pub fn solve_trajectory<R: Model<N, M>, const N: usize, const M: usize>(
 ) -> Result<Solution<N, M>, TrajectoryError<N, M>> {
     let u0 = robot.motor_torque(&x0, &SVector::zeros());
     let mut ffw = Feedforward::new(robot, h, order, x0, t0, options).map_err(TrajectoryError::Setup)?;
+    if let Some(z0) = references.first() {
+        ffw = ffw.with_start_reference(z0);
+    }
     let mut solution = Solution {
         t: Vec::with_capacity(references.len()),
         u: Vec::with_capacity(references.len()),

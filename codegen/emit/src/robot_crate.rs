@@ -13,6 +13,7 @@ pub const REGISTRY_DIR: &str = "all-robots";
 const REQUIRED: &[&str] = &[
     "newton_residual",
     "newton_system",
+    "output_increment",
     "mass_matrix",
     "coriolis",
     "gravity",
@@ -155,7 +156,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
 
         pub mod functions;
 
-        use flexdae_model::{DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo, State, Trig};
+        use flexdae_model::{DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo, State, Trig, TrigStep};
         use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
         /// Number of arm DOFs.
@@ -291,7 +292,7 @@ fn arm_terms() -> TokenStream {
     }
 }
 
-/// `newton_residual` and `newton_system`: what one feedforward Newton iteration evaluates.
+/// `newton_residual`, `newton_system` and `output_increment`: what one feedforward Newton iteration evaluates.
 fn newton_terms() -> TokenStream {
     quote! {
         fn newton_residual(
@@ -333,6 +334,15 @@ fn newton_terms() -> TokenStream {
                 &mut s.newton_matrix.data.0, &mut s.dz_dq_a.data.0, &mut s.motor_slopes.data.0,
             );
             s
+        }
+
+        fn output_increment(&self, q_a: &SVector<f64, N>, trig: &Trig<N>, step: &TrigStep<N>) -> SVector<f64, M> {
+            let mut d_z = SVector::zeros();
+            functions::output_increment(
+                &self.p, vector(q_a), vector(&trig.cos), vector(&trig.sin),
+                vector(&step.d_q), vector(&step.d_cos), vector(&step.d_sin), &mut d_z.data.0,
+            );
+            d_z
         }
 
     }

@@ -792,6 +792,90 @@ pub fn newton_system(
     w36 = -w36;
     motor_slopes[0][1] = w36;
 }
+/// `Gamma(q_a + d_q) - Gamma(q_a)` to the rounding of the step, not of `Gamma`, with `cos q_a`, `sin q_a` and their increments `d_cos`, `d_sin` as inputs.
+///
+/// `d_z`: 2x1, 2 structural non-zeros.
+#[inline]
+pub fn output_increment(
+    p: &[f64; 51],
+    _q_a: &[f64; 2],
+    cos_q: &[f64; 2],
+    sin_q: &[f64; 2],
+    _d_q: &[f64; 2],
+    d_cos: &[f64; 2],
+    d_sin: &[f64; 2],
+    d_z: &mut [[f64; 2]; 1],
+) {
+    let mut w0: f64;
+    let w1: f64;
+    let mut w2: f64;
+    let mut w3: f64;
+    let w4: f64;
+    let mut w5: f64;
+    let mut w6: f64;
+    let mut w7: f64;
+    let mut w8: f64;
+    let mut w9: f64;
+    let mut w10: f64;
+    let mut w11: f64;
+    let mut w12: f64;
+    let mut w13: f64;
+    w0 = d_cos[0];
+    w1 = p[13];
+    w2 = w0 * w1;
+    w3 = d_sin[0];
+    w4 = p[15];
+    w5 = w3 * w4;
+    w2 += w5;
+    w5 = cos_q[0];
+    w6 = d_cos[1];
+    w7 = w5 * w6;
+    w8 = cos_q[1];
+    w8 += w6;
+    w9 = w0 * w8;
+    w7 += w9;
+    w9 = sin_q[0];
+    w10 = d_sin[1];
+    w11 = w9 * w10;
+    w12 = sin_q[1];
+    w12 += w10;
+    w13 = w3 * w12;
+    w11 += w13;
+    w7 -= w11;
+    w11 = p[29];
+    w13 = w7 * w11;
+    w5 *= w10;
+    w12 *= w0;
+    w5 += w12;
+    w9 *= w6;
+    w8 *= w3;
+    w9 += w8;
+    w8 = w5 + w9;
+    w6 = p[31];
+    w12 = w8 * w6;
+    w13 += w12;
+    w2 += w13;
+    w13 = p[48];
+    w12 = w7 * w13;
+    w10 = p[50];
+    w8 *= w10;
+    w12 += w8;
+    w2 += w12;
+    d_z[0][0] = w2;
+    w0 *= w4;
+    w3 *= w1;
+    w0 -= w3;
+    w6 *= w7;
+    w9 += w5;
+    w11 *= w9;
+    w6 -= w11;
+    w0 += w6;
+    w7 *= w10;
+    w9 *= w13;
+    w7 -= w9;
+    w0 += w7;
+    d_z[0][1] = w0;
+}
 /// Arm inertia matrix `M_a(q_a)`.
 ///
 /// `m_a`: 2x2, 4 structural non-zeros.

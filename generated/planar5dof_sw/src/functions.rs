@@ -1062,6 +1062,134 @@ pub fn newton_system(
     w63 -= w65;
     motor_slopes[0][1] = w63;
 }
+/// `Gamma(q_a + d_q) - Gamma(q_a)` to the rounding of the step, not of `Gamma`, with `cos q_a`, `sin q_a` and their increments `d_cos`, `d_sin` as inputs.
+///
+/// `d_z`: 2x1, 2 structural non-zeros.
+#[inline]
+pub fn output_increment(
+    p: &[f64; 57],
+    _q_a: &[f64; 3],
+    cos_q: &[f64; 3],
+    sin_q: &[f64; 3],
+    _d_q: &[f64; 3],
+    d_cos: &[f64; 3],
+    d_sin: &[f64; 3],
+    d_z: &mut [[f64; 2]; 1],
+) {
+    let mut w0: f64;
+    let w1: f64;
+    let mut w2: f64;
+    let mut w3: f64;
+    let w4: f64;
+    let mut w5: f64;
+    let mut w6: f64;
+    let mut w7: f64;
+    let mut w8: f64;
+    let mut w9: f64;
+    let mut w10: f64;
+    let mut w11: f64;
+    let mut w12: f64;
+    let mut w13: f64;
+    let mut w14: f64;
+    let mut w15: f64;
+    let mut w16: f64;
+    let mut w17: f64;
+    let mut w18: f64;
+    let mut w19: f64;
+    let mut w20: f64;
+    let mut w21: f64;
+    let w22: f64;
+    w0 = d_cos[0];
+    w1 = p[13];
+    w2 = w0 * w1;
+    w3 = d_sin[0];
+    w4 = p[15];
+    w5 = w3 * w4;
+    w2 += w5;
+    w5 = cos_q[0];
+    w6 = d_cos[1];
+    w7 = w5 * w6;
+    w8 = cos_q[1];
+    w9 = w8 + w6;
+    w10 = w0 * w9;
+    w7 += w10;
+    w10 = sin_q[0];
+    w11 = d_sin[1];
+    w12 = w10 * w11;
+    w13 = sin_q[1];
+    w14 = w13 + w11;
+    w15 = w3 * w14;
+    w12 += w15;
+    w7 -= w12;
+    w12 = p[31];
+    w15 = w7 * w12;
+    w11 *= w5;
+    w14 *= w0;
+    w11 += w14;
+    w6 *= w10;
+    w9 *= w3;
+    w6 += w9;
+    w9 = w11 + w6;
+    w14 = p[33];
+    w16 = w9 * w14;
+    w15 += w16;
+    w2 += w15;
+    w15 = w5 * w8;
+    w16 = w10 * w13;
+    w15 -= w16;
+    w16 = d_cos[2];
+    w17 = w15 * w16;
+    w18 = cos_q[2];
+    w18 += w16;
+    w19 = w7 * w18;
+    w17 += w19;
+    w5 *= w13;
+    w10 *= w8;
+    w8 = w5 + w10;
+    w13 = d_sin[2];
+    w19 = w8 * w13;
+    w20 = sin_q[2];
+    w20 += w13;
+    w21 = w9 * w20;
+    w19 += w21;
+    w19 = w17 - w19;
+    w21 = p[54];
+    w19 *= w21;
+    w15 *= w13;
+    w22 = w7 * w20;
+    w15 += w22;
+    w8 *= w16;
+    w9 *= w18;
+    w8 += w9;
+    w8 += w15;
+    w9 = p[56];
+    w8 *= w9;
+    w19 += w8;
+    w2 += w19;
+    d_z[0][0] = w2;
+    w0 *= w4;
+    w3 *= w1;
+    w0 -= w3;
+    w7 *= w14;
+    w6 += w11;
+    w12 *= w6;
+    w7 -= w12;
+    w0 += w7;
+    w10 += w5;
+    w13 *= w10;
+    w20 *= w6;
+    w13 += w20;
+    w17 -= w13;
+    w17 *= w9;
+    w10 *= w16;
+    w6 *= w18;
+    w10 += w6;
+    w10 += w15;
+    w10 *= w21;
+    w17 -= w10;
+    w0 += w17;
+    d_z[0][1] = w0;
+}
 /// Arm inertia matrix `M_a(q_a)`.
 ///
 /// `m_a`: 3x3, 9 structural non-zeros.

@@ -10,7 +10,7 @@ Runtime input: the 78 parameter values (masses, centres of mass, inertias, lengt
 pub mod functions;
 use flexdae_model::{
     DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo,
-    State, Trig,
+    State, Trig, TrigStep,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Number of arm DOFs.
@@ -353,6 +353,25 @@ impl Model<N, M> for Spatial3r {
             &mut s.motor_slopes.data.0,
         );
         s
+    }
+    fn output_increment(
+        &self,
+        q_a: &SVector<f64, N>,
+        trig: &Trig<N>,
+        step: &TrigStep<N>,
+    ) -> SVector<f64, M> {
+        let mut d_z = SVector::zeros();
+        functions::output_increment(
+            &self.p,
+            vector(q_a),
+            vector(&trig.cos),
+            vector(&trig.sin),
+            vector(&step.d_q),
+            vector(&step.d_cos),
+            vector(&step.d_sin),
+            &mut d_z.data.0,
+        );
+        d_z
     }
     fn motor_torque(&self, x: &State<N, M>, a_m: &SVector<f64, M>) -> SVector<f64, M> {
         let mut u = SVector::zeros();
