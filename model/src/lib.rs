@@ -254,6 +254,7 @@ pub struct TrigStep<const N: usize> {
 /// `sin d` and `cos d - 1`, each to its own rounding: a Taylor series for the
 /// small moves of one sample (its first neglected term is below 3e-22 of the
 /// value for `|d| <= 1e-2`), the half-angle form beyond.
+#[inline]
 fn sin_and_cos_minus_one(d: f64) -> (f64, f64) {
     if d.abs() <= 1e-2 {
         let d2 = d * d;

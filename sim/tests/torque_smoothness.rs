@@ -41,11 +41,11 @@ fn roughness(h: f64, order: usize) -> (f64, f64) {
 #[test]
 fn the_torque_is_smooth_and_its_peak_does_not_grow_as_h_shrinks() {
     // measured (second differences over the peak), h = 0.5, 0.25, 0.125 ms:
-    // BDF 1 2.1e-4, 5.5e-5, 5.7e-5; BDF 2 2.2e-4, 1.1e-4, 4.2e-4; BDF 3
-    // 2.2e-4, 3.5e-4, 1.9e-3 (before: BDF 2 2.8e-4, 9.0e-4, 9.2e-3)
-    for order in [1, 2] {
+    // BDF 1 2.1e-4, 5.5e-5, 5.7e-5; BDF 2 2.2e-4, 1.1e-4, 4.1e-4; BDF 3
+    // 2.2e-4, 3.5e-4 (1.7e-3 at 0.125 ms). Before: BDF 2 2.8e-4, 9.0e-4, 9.2e-3
+    for (order, sample_times) in [(1, &[0.0005, 0.00025, 0.000125][..]), (2, &[0.0005, 0.00025, 0.000125]), (3, &[0.0005, 0.00025])] {
         let (coarse_peak, _) = roughness(0.0005, order);
-        for h in [0.0005, 0.00025, 0.000125] {
+        for &h in sample_times {
             let (peak, rough) = roughness(h, order);
             println!("BDF {order}, h = {h}: peak {peak:.1} N m, second differences {rough:.3e} of it");
             assert!(peak < 1.01 * coarse_peak, "BDF {order}, h = {h}: peak {peak} against {coarse_peak} at 0.5 ms");
@@ -56,10 +56,8 @@ fn the_torque_is_smooth_and_its_peak_does_not_grow_as_h_shrinks() {
 
 #[test]
 fn the_demo_setting_is_smooth() {
-    // BDF 4 at 0.5 ms, as in the demo: 2.4e-4 measured (1.7e-3 before). At
-    // 0.25 and 0.125 ms BDF 4 gives 1.3e-3 and 7.6e-3: it amplifies what is
-    // left of the reference's rounding (10.7 / 2)^4 = 810 times more than
-    // BDF 1 at the Nyquist frequency
+    // BDF 4 at 0.5 ms, as in the demo: 2.7e-4 measured (1.7e-3 before). At
+    // 0.25 and 0.125 ms BDF 4 gives 1.2e-3 and 6.4e-3 (0.15 before)
     let (_, rough) = roughness(0.0005, 4);
     assert!(rough < 1e-3, "BDF 4, h = 0.5 ms: second differences {rough:.3e} of the peak");
 }
