@@ -15,7 +15,7 @@
 
 use crate::boundary::{BoundaryError, RestBoundary};
 use crate::{constant_motor_slopes, motor_positions, weights};
-use flexdae_model::{Model, State, Trig};
+use flexdae_model::{Model, State, Trig, TrigStep, two_sum};
 use flexdae_solver::linalg::Lu;
 use flexdae_solver::{RowRoles, StepError};
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -98,8 +98,19 @@ pub struct Preview<R, const N: usize, const M: usize> {
     /// The drive the linearisation misses (`b` of the nonlinear dynamics less
     /// the linear one), from the last sample, taken as constant over the preview.
     drive_error: Vec<f64>,
-    /// Positions of samples `n - 2k .. n`, oldest first.
-    q: Vec<SVector<f64, N>>,
+    /// Positions less rest of samples `n - 2k .. n`, oldest first, and what
+    /// the newest leaves out (to twice the working precision).
+    deviation: Vec<SVector<f64, N>>,
+    deviation_low: SVector<f64, N>,
+    /// The arm's moves from sample to sample, of samples `n - 2k .. n`: the
+    /// BDF formulas and the output constraint are written in them, so that
+    /// their rounding is that of the moves (the torque holds the positions'
+    /// fourth difference).
+    moves: Vec<SVector<f64, N>>,
+    /// `Gamma(q_a) - Z` at the start, and the tool's miss of the reference
+    /// at the last sample less that, fed back as in the causal step.
+    start_offset: SVector<f64, M>,
+    miss: SVector<f64, M>,
     /// Motor positions and speeds of samples `n - k .. n`, oldest first.
     q_m: Vec<SVector<f64, M>>,
     v_m: Vec<SVector<f64, M>>,
@@ -134,6 +145,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let scales = SVector::from_fn(|r, _| if r < N - M { lead.row(roles.elastic()[r]).amax().max(f64::MIN_POSITIVE) } else { 1.0 });
         let linear = UnstableCoupling::of(&rest, &scales, depth, preview)?;
         let motor_slopes = constant_motor_slopes(&robot, &x0, alpha[0] / h);
+        let start_offset = roles.wrapped(robot.output(&x0.q_a) - z0);
         Ok(Self {
             robot,
             roles,
@@ -148,7 +160,11 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             coupling: linear,
             xi: vec![0.0; rest.unstable()],
             drive_error: vec![0.0; rest.unstable()],
-            q: vec![x0.q_a; depth + 1],
+            deviation: vec![SVector::zeros(); depth + 1],
+            deviation_low: SVector::zeros(),
+            moves: vec![SVector::zeros(); depth + 1],
+            start_offset,
+            miss: SVector::zeros(),
             q_m: vec![x0.q_m; order + 1],
             v_m: vec![SVector::zeros(); order + 1],
             dz: vec![SVector::zeros(); depth + preview + 1],
@@ -181,21 +197,27 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let depth = self.beta.len() - 1;
         let dz_next = if self.preview == 0 { dz_ahead } else { self.dz[depth + 1] };
         let z_next = self.z_rest + dz_next;
-        let (q, iterations, elastic) = self.positions(&z_next, &target, t)?;
-        let (x, u) = self.motors(q, &z_next, t)?;
+        let tool_move = self.roles.wrapped(dz_next - self.dz[depth]) - self.miss * flexdae_solver::MISS_FEEDBACK;
+        let solved = self.positions(&z_next, &tool_move, &target, t)?;
+        let (x, u) = self.motors(&solved, &z_next, t)?;
         // commit: every window moves on by one sample
-        push(&mut self.q, x.q_a);
+        let newest = self.deviation[self.deviation.len() - 1];
+        let (deviation, low) = two_sum_vector(&newest, &(self.deviation_low + solved.arm_move));
+        push(&mut self.deviation, deviation);
+        push(&mut self.moves, solved.arm_move);
+        self.deviation_low = low;
+        self.miss = solved.output_error - self.start_offset;
         push(&mut self.q_m, x.q_m);
         push(&mut self.v_m, x.v_m);
         push(&mut self.dz, dz_ahead);
-        self.learn_drive_error(&xi, &elastic);
+        self.learn_drive_error(&xi, &solved.elastic);
         if !self.b.is_empty() {
             self.b.rotate_left(1);
             let last = self.b.len() - 1;
             self.b[last].copy_from_slice(&self.scratch);
         }
         self.t = t;
-        Ok(PreviewSample { t, u, state: x, iterations })
+        Ok(PreviewSample { t, u, state: x, iterations: solved.iterations })
     }
 
     /// After a step that imposed `xi`: the drive the dynamics really had, `xi
@@ -249,9 +271,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         }
         let full = target;
         // less what the history already holds
-        let len = self.q.len();
+        let len = self.deviation.len();
         for (i, block) in self.coupling.unstable_of_sample.iter().enumerate().skip(1) {
-            let deviation = self.q[len - i] - self.q_rest;
+            let deviation = self.deviation[len - i];
             let mut share = [0.0; N];
             accumulate(&mut share[..n_u], block, deviation.as_slice());
             for r in 0..n_u {
@@ -261,25 +283,34 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         (target, full)
     }
 
-    /// The next arm positions: the kept elastic combinations, the unstable
-    /// coordinates at `target`, the outputs at `z`. A simplified Newton: the
-    /// matrix of the first iteration is kept while the steps shrink fast, and
-    /// the later iterations evaluate only the residual.
-    fn positions(&self, z: &SVector<f64, M>, target: &[f64; N], t: f64) -> Result<(SVector<f64, N>, usize, [f64; N]), StepError> {
+    /// The next arm positions as the arm's move from the last sample: the
+    /// kept elastic combinations, the unstable coordinates at `target`, the
+    /// tool moving by `tool_move`. A simplified Newton: the matrix of the
+    /// first iteration is kept while the steps shrink fast, and the later
+    /// iterations evaluate only the residual.
+    fn positions(&self, z: &SVector<f64, M>, tool_move: &SVector<f64, M>, target: &[f64; N], t: f64) -> Result<PreviewSolved<N, M>, StepError> {
         let h = self.h;
-        let len = self.q.len();
-        let hist_v = (1..self.alpha.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + self.q[len - i] * self.alpha[i]);
-        let hist_a = (1..self.beta.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + self.q[len - i] * self.beta[i]);
+        let sums = self.move_sums();
+        let len = self.moves.len();
+        let from = self.q_rest + self.deviation[len - 1];
+        let trig_from = Trig::of(&from);
         let degree = 3.min(len - 1);
         let w = flexdae_solver::bdf::extrapolation(degree);
-        let mut q = (0..=degree).fold(SVector::<f64, N>::zeros(), |s, j| s + self.q[len - 1 - j] * w[j]);
+        let mut partial = 0.0;
+        let mut arm_move = SVector::<f64, N>::zeros();
+        for (j, weight) in w.iter().enumerate().take(degree + 1) {
+            partial += *weight;
+            arm_move += self.moves[len - 1 - j] * (partial - 1.0);
+        }
         let (c_v, c_a) = (self.alpha[0] / h, self.beta[0] / (h * h));
         let mut previous = f64::INFINITY;
         let mut kept: Option<Lu<N>> = None;
         for iteration in 1..=MAX_ITERATIONS {
-            let x = State { q_a: q, q_m: self.q_m[self.q_m.len() - 1], v_a: (q * self.alpha[0] + hist_v) / h, v_m: SVector::zeros() };
-            let a = (q * self.beta[0] + hist_a) / (h * h);
-            let trig = Trig::of(&q);
+            let q = from + (self.deviation_low + arm_move);
+            let x = State { q_a: q, q_m: self.q_m[self.q_m.len() - 1], v_a: (arm_move * self.alpha[0] + sums.v) / h, v_m: SVector::zeros() };
+            let a = (arm_move * self.beta[0] + sums.a) / (h * h);
+            let step_trig = TrigStep::of(&trig_from, &arm_move);
+            let trig = trig_from.moved(&step_trig);
             let (lu, (r, output_error)) = match kept {
                 Some(lu) => (lu, self.robot.newton_residual(&x, &a, z, &trig)),
                 None => {
@@ -291,7 +322,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
                     (Lu::new(matrix).ok_or(StepError::Singular { t })?, (system.r, system.output_error))
                 }
             };
-            let f = self.iteration_residual(&r, &output_error, &q, target);
+            let output_rows = self.robot.output_increment(&from, &trig_from, &step_trig) - tool_move;
+            let f = self.iteration_residual(&r, &output_rows, &arm_move, target);
             if !f.iter().all(|v| v.is_finite()) {
                 return Err(StepError::NotFinite { t, what: "model evaluation" });
             }
@@ -300,15 +332,18 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             if size > MAX_STEP {
                 step *= MAX_STEP / size;
             }
-            q -= step;
+            arm_move -= step;
             let scale = q.amax().max(1.0);
             let stagnating = size >= 0.5 * previous;
-            if size <= 128.0 * f64::EPSILON * scale || (stagnating && size <= 1e-10 * scale) {
+            // the moves' rounding, not the positions' (at least that of their two-word sum)
+            let floor = (128.0 * f64::EPSILON * arm_move.amax()).max(f64::EPSILON * f64::EPSILON * scale);
+            if size <= floor || (stagnating && size <= 1e-10 * scale) {
                 let mut elastic = [0.0; N];
                 for (e, &k) in self.roles.elastic().iter().enumerate() {
                     elastic[e] = r[k] / self.scales[e];
                 }
-                return Ok((q, iteration, elastic));
+                let output_error = self.roles.wrapped(output_error);
+                return Ok(PreviewSolved { arm_move, q: from + (self.deviation_low + arm_move), iterations: iteration, elastic, output_error, sums });
             }
             // a kept matrix that contracts slowly is renewed
             kept = (!stagnating).then_some(lu);
@@ -317,9 +352,26 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         Err(StepError::NotConverged { t, iterations: MAX_ITERATIONS, residual: previous })
     }
 
+    /// `sum_i (w_0 + .. + w_i)` times the move `i` samples back, `i >= 1`, for
+    /// the BDF weights and their square: `h v` and `h^2 a` less their terms in
+    /// the next move.
+    fn move_sums(&self) -> MoveSums<N> {
+        let len = self.moves.len();
+        let sum = |weights: &[f64]| {
+            let mut partial = weights[0];
+            let mut total = SVector::<f64, N>::zeros();
+            for (i, w) in weights.iter().enumerate().skip(1).take(weights.len().saturating_sub(2)) {
+                partial += *w;
+                total += self.moves[len - i] * partial;
+            }
+            total
+        };
+        MoveSums { v: sum(&self.alpha), a: sum(&self.beta) }
+    }
+
     /// The rows of the step's Newton iteration: the kept elastic combinations
     /// (scaled), the unstable coordinates less their target, the output errors.
-    fn iteration_residual(&self, r: &SVector<f64, N>, output_error: &SVector<f64, M>, q: &SVector<f64, N>, target: &[f64; N]) -> SVector<f64, N> {
+    fn iteration_residual(&self, r: &SVector<f64, N>, output_rows: &SVector<f64, M>, arm_move: &SVector<f64, N>, target: &[f64; N]) -> SVector<f64, N> {
         let (n_u, free) = (self.scratch.len(), N - M);
         let mut f = SVector::<f64, N>::zeros();
         for row in 0..free - n_u {
@@ -328,14 +380,14 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             }
         }
         if n_u > 0 {
-            let (deviation, block) = (q - self.q_rest, &self.coupling.unstable_of_sample[0]);
+            let deviation = self.deviation[self.deviation.len() - 1] + (self.deviation_low + arm_move);
+            let block = &self.coupling.unstable_of_sample[0];
             for i in 0..n_u {
                 f[free - n_u + i] = (0..N).map(|c| block[(i, c)] * deviation[c]).sum::<f64>() - target[i];
             }
         }
-        let output_error = self.roles.wrapped(*output_error);
         for i in 0..M {
-            f[free + i] = output_error[i];
+            f[free + i] = output_rows[i];
         }
         f
     }
@@ -366,13 +418,14 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         jacobian
     }
 
-    /// The motor positions from the actuated rows at the arm positions `q`,
-    /// then the motor torque.
-    fn motors(&self, q: SVector<f64, N>, z: &SVector<f64, M>, t: f64) -> Result<(State<N, M>, SVector<f64, M>), StepError> {
-        let (h, len, len_m) = (self.h, self.q.len(), self.q_m.len());
+    /// The motor positions from the actuated rows at the solved arm
+    /// positions, then the motor torque.
+    fn motors(&self, solved: &PreviewSolved<N, M>, z: &SVector<f64, M>, t: f64) -> Result<(State<N, M>, SVector<f64, M>), StepError> {
+        let (h, len_m) = (self.h, self.q_m.len());
         let c_v = self.alpha[0] / h;
-        let v = (1..self.alpha.len()).fold(q * self.alpha[0], |s, i| s + self.q[len - i] * self.alpha[i]) / h;
-        let a = (1..self.beta.len()).fold(q * self.beta[0], |s, i| s + self.q[len - i] * self.beta[i]) / (h * h);
+        let (q, d) = (solved.q, solved.arm_move);
+        let v = (d * self.alpha[0] + solved.sums.v) / h;
+        let a = (d * self.beta[0] + solved.sums.a) / (h * h);
         let hist_m = (1..self.alpha.len()).fold(SVector::<f64, M>::zeros(), |s, i| s + self.q_m[len_m - i] * self.alpha[i]) / h;
         let mut x = State { q_a: q, q_m: self.q_m[len_m - 1], v_a: v, v_m: SVector::zeros() };
         motor_positions(&self.robot, &self.roles, &mut x, &a, z, (c_v, hist_m), self.motor_slopes.as_ref(), MAX_ITERATIONS)
@@ -384,6 +437,34 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         }
         Ok((x, u))
     }
+}
+
+/// `h v` and `h^2 a` of the next sample less their terms in its move.
+#[derive(Debug, Clone, Copy)]
+struct MoveSums<const N: usize> {
+    v: SVector<f64, N>,
+    a: SVector<f64, N>,
+}
+
+/// A solved preview sample's arm: its move, positions, iterations, the scaled
+/// elastic residual left, `Gamma(q_a) - z`, and the BDF sums it was solved with.
+#[derive(Debug, Clone, Copy)]
+struct PreviewSolved<const N: usize, const M: usize> {
+    arm_move: SVector<f64, N>,
+    q: SVector<f64, N>,
+    iterations: usize,
+    elastic: [f64; N],
+    output_error: SVector<f64, M>,
+    sums: MoveSums<N>,
+}
+
+/// `a + b` entry by entry as the rounded sums and their rounding errors.
+fn two_sum_vector<const N: usize>(a: &SVector<f64, N>, b: &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>) {
+    let (mut sum, mut low) = (SVector::zeros(), SVector::zeros());
+    for k in 0..N {
+        (sum[k], low[k]) = two_sum(a[k], b[k]);
+    }
+    (sum, low)
 }
 
 /// Newton iterations per step, and the largest position change of one.

@@ -216,7 +216,7 @@ pub struct Feedforward<R, const N: usize, const M: usize> {
 /// alone, it would drift by what the kept Newton matrix leaves of each step
 /// (some 1e-17). A sixty-fourth keeps it bounded and the rounding it adds to
 /// a move below that of a reference given relative to a path's centre.
-const MISS_FEEDBACK: f64 = 1.0 / 64.0;
+pub const MISS_FEEDBACK: f64 = 1.0 / 64.0;
 
 /// Why a solver could not be constructed.
 #[derive(Debug, Clone, PartialEq)]

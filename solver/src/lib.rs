@@ -25,7 +25,7 @@ mod positions;
 mod trajectory;
 pub mod zero_dynamics;
 
-pub use feedforward::{Feedforward, MovingStartError, Options, Sample, SetupError, Startup, StepError};
+pub use feedforward::{Feedforward, MISS_FEEDBACK, MovingStartError, Options, Sample, SetupError, Startup, StepError};
 pub use initial::{InitialError, initial_state_at_rest};
 pub use positions::{NewtonSettings, RowRoles, SolveFailure};
 pub use trajectory::{Solution, TrajectoryError, solve_trajectory};
