@@ -88,3 +88,26 @@ fn a_failed_preview_step_changes_nothing() {
     let (a, b) = (solver.step(&z0).unwrap(), twin.clone().step(&z0).unwrap());
     assert_eq!(a, b, "the failed step must not have changed the solver");
 }
+
+/// The preview torque is smooth at a controller's sample times: it solves
+/// in the arm's moves with the output constraint as the tool's move, like
+/// the causal step. Second differences over the peak on the 20 mm move at
+/// BDF 2, measured: 2.6e-4 at 0.5 ms, 2.0e-4 at 0.25 ms (1.3e-2 with
+/// absolute positions), 3.0e-3 at 0.125 ms (0.24).
+#[test]
+fn the_preview_torque_is_smooth() {
+    use flexdae_inversion::run_preview;
+    use flexdae_solver::initial_state_at_rest;
+    let robot = Spatial3r::nominal();
+    let guess = guess();
+    let start = robot.output(&guess);
+    let step = PolynomialStep::new(0.02, 0.2, 6);
+    for h in [0.0005, 0.00025] {
+        let z: Vec<SVector<f64, 3>> = (0..=((0.3 / h) as usize)).map(|k| start + Vector3::new(0.0, 1.0, 0.5) * step.at(k as f64 * h)[0]).collect();
+        let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
+        let u = run_preview(&robot, h, 2, &z, &x0, None).unwrap().u;
+        let peak = u.iter().map(|u| u.amax()).fold(0.0, f64::max);
+        let rough = u.windows(3).map(|w| (w[0] - w[1] * 2.0 + w[2]).amax()).fold(0.0, f64::max) / peak;
+        assert!(rough < 1e-3, "h = {h}: second differences {rough:.3e} of the peak");
+    }
+}
