@@ -16,13 +16,20 @@ fn guess() -> SVector<f64, 8> {
     actuated_at::<Spatial3r, 8, 3>(0.3)
 }
 
+/// The tool's 20 mm move along y and z in 0.2 s (C^6) from where `guess`
+/// puts it, at time `t` (at rest before 0).
+fn twenty_mm_move(robot: &Spatial3r, guess: &SVector<f64, 8>) -> impl Fn(f64) -> SVector<f64, 3> {
+    let start = robot.output(guess);
+    let step = PolynomialStep::new(0.02, 0.2, 6);
+    move |t: f64| start + Vector3::new(0.0, 1.0, 0.5) * step.at(t.max(0.0))[0]
+}
+
 #[test]
 fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
     let robot = Spatial3r::nominal();
     let guess = guess();
     let start = robot.output(&guess);
-    let step = PolynomialStep::new(0.02, 0.2, 6);
-    let at = |t: f64| start + Vector3::new(0.0, 1.0, 0.5) * step.at(t.max(0.0))[0];
+    let at = twenty_mm_move(&robot, &guess);
     let z: Vec<SVector<f64, 3>> = (0..=600).map(|k| at(k as f64 * H)).collect();
     let offline = solve_noncausal(&robot, H, 4, &z, &guess, &NoncausalOptions { post_actuation: Some(0.0), ..Default::default() }).unwrap();
     let t0 = offline.t[0];
@@ -39,7 +46,7 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
             u.push(sample.u);
             states.push(sample.state);
         }
-        let path = closed_loop_errors(&robot, H, t0, &u, &states, at).amax();
+        let path = closed_loop_errors(&robot, H, t0, &u, &states, &at).amax();
         println!(
             "preview {p} samples ({:.1} ms): |u - u_offline| {:.3e} of {:.3e} N m, closed-loop path error {:.3e} m",
             p as f64 * H * 1e3,
@@ -100,10 +107,9 @@ fn the_preview_torque_is_smooth() {
     use flexdae_solver::initial_state_at_rest;
     let robot = Spatial3r::nominal();
     let guess = guess();
-    let start = robot.output(&guess);
-    let step = PolynomialStep::new(0.02, 0.2, 6);
+    let at = twenty_mm_move(&robot, &guess);
     for h in [0.0005, 0.00025] {
-        let z: Vec<SVector<f64, 3>> = (0..=((0.3 / h) as usize)).map(|k| start + Vector3::new(0.0, 1.0, 0.5) * step.at(k as f64 * h)[0]).collect();
+        let z: Vec<SVector<f64, 3>> = (0..=((0.3 / h) as usize)).map(|k| at(k as f64 * h)).collect();
         let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
         let u = run_preview(&robot, h, 2, &z, &x0, None).unwrap().u;
         let peak = u.iter().map(|u| u.amax()).fold(0.0, f64::max);
