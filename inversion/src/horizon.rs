@@ -15,9 +15,49 @@
 
 use crate::banded::Banded;
 use crate::boundary::{RestBoundary, Slopes};
-use flexdae_model::{Model, State, Trig};
+use flexdae_model::{Model, State, Trig, TrigStep, two_sum};
 use flexdae_solver::RowRoles;
 use nalgebra::{DMatrix, SMatrix, SVector};
+
+/// The window's arm positions to twice the working precision. The BDF
+/// differences and the output constraint read the moves between samples
+/// (the torque holds the positions' fourth difference), which this keeps
+/// exact: the rounding of positions 2 m out would show in the torque as
+/// chatter at small sample times.
+#[derive(Debug, Clone)]
+pub(crate) struct Positions<const N: usize> {
+    /// The positions, rounded.
+    pub q: Vec<SVector<f64, N>>,
+    /// What the rounding leaves out.
+    low: Vec<SVector<f64, N>>,
+}
+
+impl<const N: usize> Positions<N> {
+    /// The positions `q`, exactly.
+    pub fn new(q: Vec<SVector<f64, N>>) -> Self {
+        let low = vec![SVector::zeros(); q.len()];
+        Self { q, low }
+    }
+
+    /// The move into sample `n >= 1`.
+    fn move_into(&self, n: usize) -> SVector<f64, N> {
+        (self.q[n] - self.q[n - 1]) + (self.low[n] - self.low[n - 1])
+    }
+
+    /// Sample `n` less `rest`.
+    fn deviation(&self, n: usize, rest: &SVector<f64, N>) -> SVector<f64, N> {
+        (self.q[n] - rest) + self.low[n]
+    }
+
+    /// Every sample moved by `-factor` times its `step`.
+    pub fn step_back(&mut self, step: &[SVector<f64, N>], factor: f64) {
+        for ((q, low), d) in self.q.iter_mut().zip(&mut self.low).zip(step) {
+            for k in 0..N {
+                (q[k], low[k]) = two_sum(q[k], low[k] - d[k] * factor);
+            }
+        }
+    }
+}
 
 /// The discretised problem over the window.
 pub(crate) struct Horizon<'a, R, const N: usize, const M: usize> {
@@ -28,6 +68,9 @@ pub(crate) struct Horizon<'a, R, const N: usize, const M: usize> {
     pub alpha: Vec<f64>,
     /// Positions to accelerations, `2k + 1` weights (`a_n = sum beta_i q_{n-i} / h^2`).
     pub beta: Vec<f64>,
+    /// `alpha` and `beta` on the moves between samples ([`crate::move_weights`]).
+    pub move_alpha: Vec<f64>,
+    pub move_beta: Vec<f64>,
     /// Reference at every sample of the window.
     pub z: Vec<SVector<f64, M>>,
     pub start: RestBoundary<N>,
@@ -199,29 +242,39 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
     }
 
     /// The state and arm acceleration at sample `n >= 2k` (motor entries zero:
-    /// the elastic rows and outputs do not read them).
-    pub fn motion(&self, q: &[SVector<f64, N>], n: usize) -> (State<N, M>, SVector<f64, N>) {
-        let v = self.alpha.iter().enumerate().fold(SVector::<f64, N>::zeros(), |s, (i, w)| s + q[n - i] * *w) / self.h;
-        let a = self.beta.iter().enumerate().fold(SVector::<f64, N>::zeros(), |s, (i, w)| s + q[n - i] * *w) / (self.h * self.h);
-        (State { q_a: q[n], q_m: SVector::zeros(), v_a: v, v_m: SVector::zeros() }, a)
+    /// the elastic rows and outputs do not read them), from the moves.
+    pub fn motion(&self, q: &Positions<N>, n: usize) -> (State<N, M>, SVector<f64, N>) {
+        let v = self.move_alpha.iter().enumerate().fold(SVector::<f64, N>::zeros(), |s, (i, w)| s + q.move_into(n - i) * *w) / self.h;
+        let a = self.move_beta.iter().enumerate().fold(SVector::<f64, N>::zeros(), |s, (i, w)| s + q.move_into(n - i) * *w) / (self.h * self.h);
+        (State { q_a: q.q[n], q_m: SVector::zeros(), v_a: v, v_m: SVector::zeros() }, a)
     }
 
     /// `eta` of the history ending at sample `last`, newest first, about `rest`.
-    fn stacked(&self, q: &[SVector<f64, N>], last: usize, rest: &RestBoundary<N>) -> DMatrix<f64> {
+    fn stacked(&self, q: &Positions<N>, last: usize, rest: &RestBoundary<N>) -> DMatrix<f64> {
         let (depth, free) = (self.history(), N - M);
         let mut x = DMatrix::zeros(depth * free, 1);
         for i in 0..depth {
-            let deviation = DMatrix::from_fn(N, 1, |r, _| q[last - i][r] - rest.q_rest[r]);
+            let deviation = q.deviation(last - i, &rest.q_rest);
+            let deviation = DMatrix::from_column_slice(N, 1, deviation.as_slice());
             x.view_mut((i * free, 0), (free, 1)).copy_from(&(rest.basis.transpose() * deviation));
         }
         x
     }
 
-    /// The residual at `q` (the elastic rows scaled by the last linearisation's scales).
-    pub fn residual(&self, q: &[SVector<f64, N>]) -> Residual<M> {
+    /// The residual at `q` (the elastic rows scaled by the last linearisation's
+    /// scales). The output errors are the first sample's and then the tool's
+    /// moves against the reference's ([`Model::output_increment`]), summed
+    /// along the window, so that they round as the moves do.
+    pub fn residual(&self, q: &Positions<N>) -> Residual<M> {
         let depth = self.history();
         let mut rows = vec![0.0; self.size()];
-        let mut output_errors: Vec<SVector<f64, M>> = q[..depth].iter().zip(&self.z).map(|(qn, zn)| self.roles.wrapped(self.robot.output(qn) - zn)).collect();
+        let trig: Vec<Trig<N>> = q.q.iter().map(Trig::of).collect();
+        let mut output_errors = Vec::with_capacity(q.q.len());
+        output_errors.push(self.roles.wrapped(self.robot.output(&q.q[0]) - self.z[0]));
+        for n in 1..q.q.len() {
+            let tool_move = self.robot.output_increment(&q.q[n - 1], &trig[n - 1], &TrigStep::of(&trig[n - 1], &q.move_into(n)));
+            output_errors.push(output_errors[n - 1] + tool_move - self.roles.wrapped(self.z[n] - self.z[n - 1]));
+        }
         for (first, last, at_start) in self.boundaries() {
             let (rest, boundary_rows) = if at_start { (&self.start, &self.start.stable_rows) } else { (&self.end, &self.end.unstable_rows) };
             if boundary_rows.nrows() > 0 {
@@ -231,11 +284,10 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
         }
         for n in depth..self.z.len() {
             let (x, a) = self.motion(q, n);
-            let (r, output_error) = self.robot.newton_residual(&x, &a, &self.z[n], &Trig::of(&x.q_a));
+            let (r, _) = self.robot.newton_residual(&x, &a, &self.z[n], &trig[n]);
             for (i, &k) in self.roles.elastic().iter().enumerate() {
                 rows[self.row_of(n) + i] = r[k] / self.scales[n][i];
             }
-            output_errors.push(self.roles.wrapped(output_error));
         }
         Residual { rows, output_errors }
     }
@@ -248,8 +300,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
     /// The factored Newton matrix at `q`, its slopes exact every
     /// [`Horizon::slope_stride`] samples; renews the elastic rows' scales.
     /// `Err` names the sample where the outputs lose rank or elimination breaks down.
-    pub fn linearise(&mut self, q: &[SVector<f64, N>]) -> Result<Linearisation<N>, usize> {
-        let splits = q.iter().enumerate().map(|(n, qn)| split(&self.robot.output_jacobian(qn)).ok_or(n)).collect::<Result<Vec<_>, _>>()?;
+    pub fn linearise(&mut self, q: &Positions<N>) -> Result<Linearisation<N>, usize> {
+        let splits = q.q.iter().enumerate().map(|(n, qn)| split(&self.robot.output_jacobian(qn)).ok_or(n)).collect::<Result<Vec<_>, _>>()?;
         let (lower, upper) = self.bandwidths();
         let (depth, equations) = (self.history(), self.z.len() - self.history());
         let couplings = equations * (depth + 1) + 2 * depth;
@@ -279,7 +331,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
     }
 
     /// The exact slopes at the anchors of [`SlopeAnchors`].
-    fn slope_anchors(&self, q: &[SVector<f64, N>]) -> SlopeAnchors<N> {
+    fn slope_anchors(&self, q: &Positions<N>) -> SlopeAnchors<N> {
         let (first, stride, last) = (self.history(), self.slope_stride.max(1), self.z.len() - 1);
         let values = (first..last)
             .step_by(stride)

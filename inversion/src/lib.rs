@@ -26,7 +26,7 @@ pub mod preview;
 use boundary::{BoundaryError, RestBoundary};
 use flexdae_model::{Model, State, Trig};
 use flexdae_solver::{InitialError, RowRoles, bdf, initial_state_at_rest};
-use horizon::Horizon;
+use horizon::{Horizon, Positions};
 use nalgebra::SVector;
 pub use preview::{Preview, PreviewError, PreviewRun, PreviewRunError, PreviewSample, run_preview};
 use std::fmt;
@@ -214,6 +214,20 @@ fn weights(order: usize) -> (Vec<f64>, Vec<f64>) {
     (alpha, beta)
 }
 
+/// BDF weights on positions as weights on the moves between them: `sum_i
+/// w_i q_{n-i} = sum_i (w_0 + .. + w_i) (q_{n-i} - q_{n-i-1})`, since the
+/// weights sum to zero (the last partial sum, zero, left out). Written in
+/// the moves, the BDF differences round as the moves do, not as the positions.
+pub(crate) fn move_weights(weights: &[f64]) -> Vec<f64> {
+    weights[..weights.len().saturating_sub(1)]
+        .iter()
+        .scan(0.0, |partial, w| {
+            *partial += w;
+            Some(*partial)
+        })
+        .collect()
+}
+
 /// Whole samples covering `seconds` at `h`.
 fn samples(seconds: f64, h: f64) -> usize {
     (seconds / h - 1e-9).ceil().max(0.0) as usize
@@ -351,11 +365,24 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
     let window: Vec<SVector<f64, M>> = (0..held_start).map(|_| z[0]).chain(z.iter().copied()).chain((0..n_post).map(|_| z[z.len() - 1])).collect();
     let rates = (start.unstable_rates.clone(), start.damped_zeros.clone());
     let t0 = 0.0 - n_pre as f64 * h; // not -0.0 without pre-actuation
-    let mut horizon =
-        Horizon { robot, roles, h, alpha, beta, scales: vec![[1.0; N]; window.len()], z: window, start, end, t_first: t0, slope_stride: SLOPE_STRIDE };
+    let mut horizon = Horizon {
+        robot,
+        roles,
+        h,
+        move_alpha: move_weights(&alpha),
+        move_beta: move_weights(&beta),
+        alpha,
+        beta,
+        scales: vec![[1.0; N]; window.len()],
+        z: window,
+        start,
+        end,
+        t_first: t0,
+        slope_stride: SLOPE_STRIDE,
+    };
     let rests = rest_states_along(&horizon, &first);
     let guess = quasi_static_guess(horizon.z.len(), &first, &rests);
-    let (q, convergence) = solve_positions(&mut horizon, guess, options.max_iterations, progress).map_err(|failure| match failure {
+    let (q, convergence) = solve_positions(&mut horizon, Positions::new(guess), options.max_iterations, progress).map_err(|failure| match failure {
         NoncausalError::Singular { .. } | NoncausalError::NotConverged { .. } | NoncausalError::NotFinite { .. } => explained(&horizon, &rests, failure),
         other => other,
     })?;
@@ -438,10 +465,10 @@ fn check_roots<R: Model<N, M>, const N: usize, const M: usize>(horizon: &Horizon
 /// Newton over the window from the guess `q`.
 fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
     horizon: &mut Horizon<'_, R, N, M>,
-    mut q: Vec<SVector<f64, N>>,
+    mut q: Positions<N>,
     max_iterations: usize,
     progress: &mut dyn FnMut(usize, f64),
-) -> Result<(Vec<SVector<f64, N>>, Convergence), NoncausalError> {
+) -> Result<(Positions<N>, Convergence), NoncausalError> {
     let mut last_step = f64::INFINITY;
     let mut kept: Option<horizon::Linearisation<N>> = None;
     for iteration in 1..=max_iterations {
@@ -462,10 +489,8 @@ fn solve_positions<R: Model<N, M>, const N: usize, const M: usize>(
             return Err(NoncausalError::NotFinite { iterations: iteration });
         }
         let damping = if size > 0.5 { 0.5 / size } else { 1.0 };
-        for (qn, dn) in q.iter_mut().zip(&step) {
-            *qn -= dn * damping;
-        }
-        let scale = q.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
+        q.step_back(&step, damping);
+        let scale = q.q.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
         let floor = 16.0 * 8.0 * f64::EPSILON * scale;
         // converged at the rounding floor, or where a fresh matrix's steps stop
         // shrinking: the residual's rounding through the inverse of the whole
@@ -541,7 +566,7 @@ pub(crate) fn motor_positions<R: Model<N, M>, const N: usize, const M: usize>(
 /// recurrence through the gearbox dampers), then the torques.
 fn complete<R: Model<N, M>, const N: usize, const M: usize>(
     horizon: &Horizon<'_, R, N, M>,
-    q: &[SVector<f64, N>],
+    q: &Positions<N>,
     first: &State<N, M>,
     (t0, pre, post): (f64, f64, f64),
     (unstable_rates, damped_zeros): (Vec<f64>, Vec<f64>),
@@ -551,8 +576,8 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
     let alpha = &horizon.alpha;
     let c_v = alpha[0] / h;
     let constant_slopes = constant_motor_slopes(robot, first, c_v);
-    let mut q_m = vec![first.q_m; q.len()];
-    let mut v_m = vec![SVector::<f64, M>::zeros(); q.len()];
+    let mut q_m = vec![first.q_m; q.q.len()];
+    let mut v_m = vec![SVector::<f64, M>::zeros(); q.q.len()];
     let mut solution = NoncausalSolution {
         t: vec![t0],
         u: vec![robot.motor_torque(first, &SVector::zeros())],
@@ -565,7 +590,7 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
         last_step,
         max_constraint_residual: 0.0,
     };
-    for n in depth..q.len() {
+    for n in depth..q.q.len() {
         let (mut x, a) = horizon.motion(q, n);
         let history_m: SVector<f64, M> = (1..alpha.len()).fold(SVector::zeros(), |s, i| s + q_m[n - i] * alpha[i]) / h;
         x.q_m = q_m[n - 1];

@@ -84,6 +84,9 @@ pub struct Preview<R, const N: usize, const M: usize> {
     h: f64,
     alpha: Vec<f64>,
     beta: Vec<f64>,
+    /// `alpha` and `beta` on the moves ([`crate::move_weights`]).
+    move_alpha: Vec<f64>,
+    move_beta: Vec<f64>,
     preview: usize,
     q_rest: SVector<f64, N>,
     z_rest: SVector<f64, M>,
@@ -150,6 +153,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             robot,
             roles,
             h,
+            move_alpha: crate::move_weights(&alpha),
+            move_beta: crate::move_weights(&beta),
             alpha,
             beta,
             preview,
@@ -352,21 +357,13 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         Err(StepError::NotConverged { t, iterations: MAX_ITERATIONS, residual: previous })
     }
 
-    /// `sum_i (w_0 + .. + w_i)` times the move `i` samples back, `i >= 1`, for
-    /// the BDF weights and their square: `h v` and `h^2 a` less their terms in
-    /// the next move.
+    /// `h v` and `h^2 a` of the next sample less their terms in its move
+    /// ([`crate::move_weights`]: `sum_{i >= 1} (w_0 + .. + w_i)` times the
+    /// move `i` samples back).
     fn move_sums(&self) -> MoveSums<N> {
         let len = self.moves.len();
-        let sum = |weights: &[f64]| {
-            let mut partial = weights[0];
-            let mut total = SVector::<f64, N>::zeros();
-            for (i, w) in weights.iter().enumerate().skip(1).take(weights.len().saturating_sub(2)) {
-                partial += *w;
-                total += self.moves[len - i] * partial;
-            }
-            total
-        };
-        MoveSums { v: sum(&self.alpha), a: sum(&self.beta) }
+        let sum = |weights: &[f64]| weights.iter().enumerate().skip(1).fold(SVector::<f64, N>::zeros(), |s, (i, w)| s + self.moves[len - i] * *w);
+        MoveSums { v: sum(&self.move_alpha), a: sum(&self.move_beta) }
     }
 
     /// The rows of the step's Newton iteration: the kept elastic combinations

@@ -136,3 +136,23 @@ fn the_fall_back_to_bdf_2_is_taken_only_for_a_singular_window() {
     assert_eq!(solution.u, direct.u);
     assert_eq!(solution.states, direct.states);
 }
+
+/// The noncausal torque is smooth at a controller's sample times: the
+/// window's BDF differences read the moves between samples and its output
+/// errors sum the tool's moves, like the causal step. Second differences
+/// over the peak on the 20 mm move at BDF 2, measured: 2.6e-4 at 0.5 ms,
+/// 1.4e-4 at 0.25 ms (2.1e-3 in absolute positions), 9.2e-4 at 0.125 ms
+/// (1.8e-2).
+#[test]
+fn the_noncausal_torque_is_smooth() {
+    let robot = Spatial3r::nominal();
+    let guess = guess();
+    let (_, at) = reference(&robot, &guess);
+    for h in [0.0005, 0.00025] {
+        let z: Vec<SVector<f64, 3>> = (0..=((0.3 / h) as usize)).map(|k| at(k as f64 * h)).collect();
+        let u = solve_noncausal(&robot, h, 2, &z, &guess, &NoncausalOptions::default()).unwrap().u;
+        let peak = u.iter().map(|u| u.amax()).fold(0.0, f64::max);
+        let rough = u.windows(3).map(|w| (w[0] - w[1] * 2.0 + w[2]).amax()).fold(0.0, f64::max) / peak;
+        assert!(rough < 1e-3, "h = {h}: second differences {rough:.3e} of the peak");
+    }
+}
