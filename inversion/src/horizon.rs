@@ -1,9 +1,11 @@
 //! The BDF equations of every sample of the window as one system, in the
 //! internal coordinates of each sample.
 //!
-//! Unknowns: the arm positions `q_0 .. q_{L-1}`; the first `2k` samples are
-//! the history of the first equation (velocities and accelerations are BDF
-//! differences of positions, so sample `n` reads `q_{n-2k} .. q_n`). Every
+//! Unknowns: the arm positions `q_0 .. q_{L-1}` ([`Positions`], to twice the
+//! working precision); the first `2k` samples are the history of the first
+//! equation (velocities and accelerations are BDF differences of positions,
+//! read from the moves between samples, so sample `n` reads `q_{n-2k} ..
+//! q_n`). Every
 //! sample holds its output, `Gamma(q_n) = Z_n`, so a Newton step splits as
 //! `dq_n = C_n^+ e_n + T_n eta_n` ([`Split`]): `e_n` is the output error,
 //! `C_n^+` the pseudo-inverse of `dGamma/dq_a` and `T_n` an orthonormal basis
