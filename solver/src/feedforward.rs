@@ -306,7 +306,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         if !all_finite(z_next) {
             return Err(StepError::NotFinite { t: self.t + self.h, what: "reference" });
         }
-        self.step_by(&self.roles.wrapped(z_next - self.reference))
+        self.advance(&self.roles.wrapped(z_next - self.reference), z_next)
     }
 
     /// Solve the sample `t + h` for a reference that moves by `dz` from the
@@ -314,15 +314,19 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
     /// its positions (the torque holds their fourth difference, so at small
     /// sample times the rounding of a tool position 2 m out shows in it).
     pub fn step_by(&mut self, dz: &SVector<f64, M>) -> Result<Sample<N, M>, StepError> {
-        let t = self.t + self.h;
         if !all_finite(dz) {
-            return Err(StepError::NotFinite { t, what: "reference" });
+            return Err(StepError::NotFinite { t: self.t + self.h, what: "reference" });
         }
+        self.advance(dz, &(self.reference + dz))
+    }
+
+    /// Solve the sample `t + h` for the reference `z`, a move `dz` from the last.
+    fn advance(&mut self, dz: &SVector<f64, M>, z: &SVector<f64, M>) -> Result<Sample<N, M>, StepError> {
+        let t = self.t + self.h;
         let (affine, hv_m) = self.bdf_terms();
         let from = self.history.back(0);
         let trig = Trig::of(&from.state.q_a);
-        let z = self.reference + dz;
-        let target = OutputTarget::Moved { trig: &trig, change: dz - self.miss * MISS_FEEDBACK, z: &z };
+        let target = OutputTarget::Moved { trig: &trig, change: dz - self.miss * MISS_FEEDBACK, z };
 
         // predictor: the polynomial through the last positions
         let (degree, tried) = self.predictor.pair(self.history.len);
@@ -347,7 +351,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
         self.predictor.probe_higher = !self.predictor.probe_higher;
         let q_a_low = SVector::from_fn(|k, _| two_sum(from.state.q_a[k], from.q_a_low[k] + solved.arm_move[k]).1);
         self.history.push(Solved { state: x, q_a_low, arm_move: solved.arm_move });
-        self.reference = z;
+        self.reference = *z;
         self.miss = solved.output_error - self.start_offset;
         self.t = t;
         Ok(Sample { t, u, state: x, a_a: solved.a_a, iterations: solved.iterations, refreshes: solved.refreshes })
