@@ -473,12 +473,13 @@ impl Steps {
             // matrix that no longer contracts says the steps are rounding
             converged |= self.after_refresh && theta >= 0.5 && size <= ILL_CONDITIONED_FLOOR * scales.positions;
         }
-        // at the rounding floor the steps jitter instead of shrinking (the
-        // residual's own rounding through the matrix: for a step's moves, that
-        // of the arm residual's terms, below the positions' own): a tolerance
-        // below the floor gets the floor, not a failure (with a kept matrix
-        // from the step before; with a fresh one, from the last step whatever
-        // its matrix)
+        // at the rounding floor the steps jitter instead of shrinking: the
+        // residual's own rounding through the matrix, which for a step's moves
+        // (the arm residual's terms) lies below the positions' own. Steps that
+        // stop shrinking below sixteen times the positions' floor end the
+        // iteration at that floor, not in a failure (with a kept matrix from
+        // the step before; with a fresh one, from the last step whatever its
+        // matrix)
         let before = self.previous.unwrap_or(self.last_size);
         converged |= size >= 0.5 * before && size <= 128.0 * f64::EPSILON * scales.positions;
         self.last_size = size;
