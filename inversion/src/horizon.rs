@@ -17,7 +17,7 @@
 
 use crate::banded::Banded;
 use crate::boundary::{RestBoundary, Slopes};
-use flexdae_model::{Model, State, Trig, TrigStep, two_sum};
+use flexdae_model::{Model, State, Trig, TrigStep, two_sum_vector};
 use flexdae_solver::RowRoles;
 use nalgebra::{DMatrix, SMatrix, SVector};
 
@@ -54,9 +54,7 @@ impl<const N: usize> Positions<N> {
     /// Every sample moved by `-factor` times its `step`.
     pub fn step_back(&mut self, step: &[SVector<f64, N>], factor: f64) {
         for ((q, low), d) in self.q.iter_mut().zip(&mut self.low).zip(step) {
-            for k in 0..N {
-                (q[k], low[k]) = two_sum(q[k], low[k] - d[k] * factor);
-            }
+            (*q, *low) = two_sum_vector(q, &(*low - d * factor));
         }
     }
 }

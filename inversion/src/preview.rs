@@ -15,7 +15,7 @@
 
 use crate::boundary::{BoundaryError, RestBoundary};
 use crate::{constant_motor_slopes, motor_positions, weights};
-use flexdae_model::{Model, State, Trig, TrigStep, two_sum};
+use flexdae_model::{Model, State, Trig, TrigStep, two_sum_vector};
 use flexdae_solver::linalg::Lu;
 use flexdae_solver::{RowRoles, StepError};
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -453,15 +453,6 @@ struct PreviewSolved<const N: usize, const M: usize> {
     elastic: [f64; N],
     output_error: SVector<f64, M>,
     sums: MoveSums<N>,
-}
-
-/// `a + b` entry by entry as the rounded sums and their rounding errors.
-fn two_sum_vector<const N: usize>(a: &SVector<f64, N>, b: &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>) {
-    let (mut sum, mut low) = (SVector::zeros(), SVector::zeros());
-    for k in 0..N {
-        (sum[k], low[k]) = two_sum(a[k], b[k]);
-    }
-    (sum, low)
 }
 
 /// Newton iterations per step, and the largest position change of one.

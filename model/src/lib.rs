@@ -163,6 +163,15 @@ pub fn two_sum(a: f64, b: f64) -> (f64, f64) {
     (sum, (a - (sum - b_virtual)) + (b - b_virtual))
 }
 
+/// [`two_sum`] entry by entry: `a + b` rounded, and what the rounding left out.
+pub fn two_sum_vector<const N: usize>(a: &SVector<f64, N>, b: &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>) {
+    let (mut sum, mut low) = (SVector::zeros(), SVector::zeros());
+    for k in 0..N {
+        (sum[k], low[k]) = two_sum(a[k], b[k]);
+    }
+    (sum, low)
+}
+
 /// Whether every entry is finite: a NaN or infinity makes the sum non-finite,
 /// and only then (or on overflow) are the entries looked at one by one.
 pub fn all_finite<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> bool {

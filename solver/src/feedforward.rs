@@ -2,7 +2,7 @@
 
 use crate::bdf::{self, MAX_ORDER};
 use crate::positions::{self, Affine, NewtonCache, NewtonSettings, OutputTarget, RowRoles, SolveFailure};
-use flexdae_model::{Model, State, Trig, all_finite, two_sum};
+use flexdae_model::{Model, State, Trig, all_finite, two_sum_vector};
 use nalgebra::SVector;
 use std::fmt;
 
@@ -349,7 +349,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Feedforward<R, N, M> {
             self.predictor.degree = tried;
         }
         self.predictor.probe_higher = !self.predictor.probe_higher;
-        let q_a_low = SVector::from_fn(|k, _| two_sum(from.state.q_a[k], from.q_a_low[k] + solved.arm_move[k]).1);
+        let (_, q_a_low) = two_sum_vector(&from.state.q_a, &(from.q_a_low + solved.arm_move));
         self.history.push(Solved { state: x, q_a_low, arm_move: solved.arm_move });
         self.reference = *z;
         self.miss = solved.output_error - self.start_offset;
