@@ -288,11 +288,6 @@ impl<const N: usize> TrigStep<N> {
         }
         step
     }
-
-    /// The same move backwards, from its end to its start (`moved` the trig at its end).
-    pub fn reversed(&self) -> Self {
-        Self { d_q: -self.d_q, d_cos: -self.d_cos, d_sin: -self.d_sin }
-    }
 }
 
 /// The residuals and derivatives of one feedforward Newton iteration, where the
