@@ -1,10 +1,13 @@
 //! Zero dynamics that change along the path. spatial3r with its shoulder at
 //! -1.2 rad and its elbow from -0.3 to -1.0 rad and back passes near a
 //! configuration where the decoupling is singular (smallest singular value
-//! 3.5e-5 at -1.0 rad), and its unstable zero (+67 1/s at the start) leaves
-//! through infinity. Neither the noncausal window, whose split into a stable
+//! 3.5e-5 at -1.0 rad), and on the way its unstable zero (+67 1/s at the
+//! start) meets its mirror at the origin and turns into an undamped pair
+//! (`flexdae analyze`: +17.8 1/s at -0.7 rad, +10.8 at -0.75, -0.0 +- 7.5i
+//! at -0.8). Neither the noncausal window, whose split into a stable
 //! and an unstable part is the ends', nor the preview solver, which keeps the
-//! start's linearisation, can follow it; both say why.
+//! start's linearisation, can follow it; both say why, as the noncausal
+//! solve does when the ends differ.
 
 use flexdae_inversion::{NoncausalError, NoncausalOptions, PathCause, PreviewRunError, run_preview, solve_noncausal};
 use flexdae_model::Model;
@@ -55,6 +58,29 @@ fn the_noncausal_solve_names_where_the_unstable_zero_is_lost() {
     let k = (t / H).round() as usize;
     assert!(*t > 0.0 && *t < 0.2, "t = {t}");
     assert_eq!((unstable_poles(0), unstable_poles(k - 16), unstable_poles(k)), (1, 1, 0));
+}
+
+/// The elbow out only, to -1.0 rad in 0.2 s: the end's rest state has lost
+/// the unstable zero, and the solve refuses before building the window,
+/// naming the first rest state on the path without it; there the continuous
+/// zero dynamics have no unstable pole, and 16 samples earlier one, the
+/// zero the error names (to 1e-6: each BDF root maps back to its zero).
+#[test]
+fn different_counts_at_the_ends_name_where_the_count_changes() {
+    let robot = Spatial3r::nominal();
+    let z: Vec<SVector<f64, 3>> = reference(&robot).into_iter().take(401).collect();
+    let error = solve_noncausal(&robot, H, 4, &z, &arm_at(-0.3), &NoncausalOptions::default()).unwrap_err();
+    println!("{error}");
+    let NoncausalError::UnstableCount { start: 1, end: 0, crossing: Some(crossing) } = &error else { panic!("{error}") };
+    let unstable_poles = |k: usize| {
+        let x = initial_state_at_rest(&robot, &z[k], &arm_at(elbow(k as f64 * H))).unwrap();
+        zero_dynamics(&robot, &x, &SVector::zeros()).unwrap().into_iter().filter(|p| p.re > 0.0).collect::<Vec<_>>()
+    };
+    let k = (crossing.t / H).round() as usize;
+    assert!(crossing.here == 0 && crossing.t > 0.0 && crossing.t < 0.2 && crossing.hs < 1.0, "{crossing:?}");
+    let (before, there) = (unstable_poles(k - 16), unstable_poles(k));
+    assert!(before.len() == 1 && there.is_empty() && (before[0] - crossing.zero).norm() < 1e-6 * before[0].norm(), "{before:?} -> {there:?}");
+    assert!(error.to_string().contains("a rest-to-rest stable inversion does not exist"), "{error}");
 }
 
 /// The preview solver's step fails on the way out, when its look-ahead

@@ -2,7 +2,8 @@
 
 use crate::robot::resolve;
 use flexdae_inversion::{
-    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, resolved_order, run_preview, solve_noncausal_falling_back,
+    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, grown_decaying_modes, resolved_order, run_preview,
+    solve_noncausal_falling_back,
 };
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
@@ -192,6 +193,9 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     if let Some(why) = not_minimum_phase(robot, x0) {
         return Err(format!("{}: {why}: use --noncausal (the whole path, offline) or --preview (the controller's solver)", request.reference.display()));
     }
+    if let Some(why) = order_grows_modes(robot, request.h, request.order.unwrap_or(1), x0) {
+        return Err(format!("{}: {why}", request.reference.display()));
+    }
     causal(robot, request, reference.t[0], z, x0)
 }
 
@@ -205,6 +209,13 @@ pub fn not_minimum_phase<const N: usize, const M: usize, R: Model<N, M>>(robot: 
         pole.re,
         frequency_hz(pole)
     ))
+}
+
+/// Why the causal solver at BDF `order` and sample time `h` would fail from
+/// the rest state `x0`: the decaying internal modes it makes grow
+/// ([`grown_decaying_modes`]), if any.
+pub fn order_grows_modes<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, h: f64, order: usize, x0: &State<N, M>) -> Option<String> {
+    grown_decaying_modes(robot, h, order, x0).map(|e| format!("{e}; the causal solver would let them grow too"))
 }
 
 /// A failure of [`solve_noncausal_falling_back`] at `order` on the reference

@@ -40,11 +40,12 @@ pub enum BoundaryError {
         /// Frequencies of the modes, Hz, ascending.
         frequencies_hz: Vec<f64>,
     },
-    /// The BDF represents an unstable zero neither as growing about as fast
+    /// BDF 3-6 represent an unstable zero neither as growing about as fast
     /// (its root keeping half its growth per sample or more) nor as a
-    /// decaying mode (its root within 0.99 of the origin): for a real zero, `h s` between 2.22 and 4.03
-    /// for BDF 2 and 3.09 and 10.81 for BDF 4, where its root is negative and
-    /// close to the unit circle. Found on an imported Panda near a kinematic
+    /// decaying mode (its root within 0.99 of the origin): for a real zero,
+    /// `h s` between 3.09 and 10.81 for BDF 4, where its root is negative and
+    /// close to the unit circle (near the imaginary axis BDF 3-6 amplify, and
+    /// resolve a zero). Found on an imported Panda near a kinematic
     /// singularity (+15 500 1/s at h = 0.5 ms).
     UnresolvedZero {
         /// The BDF order.
@@ -55,6 +56,9 @@ pub enum BoundaryError {
         rates: Vec<f64>,
         /// Their roots' largest `|h s|`.
         largest_hs: f64,
+        /// A sample time at which the BDF resolves them all, s
+        /// ([`resolving_sample_time`]).
+        resolving_h: f64,
     },
 }
 
@@ -74,14 +78,13 @@ impl std::fmt::Display for BoundaryError {
                     list.join(", ")
                 )
             }
-            Self::UnresolvedZero { order, h, rates, largest_hs } => {
+            Self::UnresolvedZero { order, h, rates, largest_hs, resolving_h } => {
                 let list: Vec<String> = rates.iter().map(|v| format!("{v:+.0}")).collect();
                 write!(
                     f,
                     "BDF {order} at h = {h} s does not resolve the unstable zero(s) at [{}] 1/s (|h s| up to {largest_hs:.2}): its root \
-                     lies near the unit circle; a sample time below {:.2e} s resolves them",
+                     lies near the unit circle; a sample time of {resolving_h:.2e} s resolves them",
                     list.join(", "),
-                    RESOLVED_HS / rates.iter().fold(0.0_f64, |m, r| m.max(*r)),
                 )
             }
         }
@@ -233,6 +236,20 @@ impl Recurrence {
         Ok(Self { basis, recurrence, reference_input, phi })
     }
 
+    /// Its roots outside the unit circle, nearest it first, each with the
+    /// zero it stands for ([`continuous_eigenvalue`]). `None` when the
+    /// eigenvalues are not found.
+    pub fn unstable_zeros(&self, h: f64, alpha: &[f64]) -> Option<Vec<(Complex<f64>, Complex<f64>)>> {
+        if self.phi.nrows() == 0 {
+            return Some(Vec::new());
+        }
+        let schur = nalgebra::Schur::try_new(self.phi.clone(), f64::EPSILON, 100_000)?;
+        let mut outside: Vec<(Complex<f64>, Complex<f64>)> =
+            schur.complex_eigenvalues().iter().filter(|zeta| zeta.norm() > 1.0).map(|zeta| (*zeta, continuous_eigenvalue(*zeta, alpha, h))).collect();
+        outside.sort_by(|a, b| a.0.norm().total_cmp(&b.0.norm()));
+        Some(outside)
+    }
+
     /// Its roots, classified ([`roots`]).
     pub fn roots(&self, h: f64, alpha: &[f64]) -> Result<Roots, BoundaryError> {
         if self.phi.nrows() == 0 {
@@ -298,10 +315,6 @@ fn continuous_eigenvalue(zeta: Complex<f64>, alpha: &[f64], h: f64) -> Complex<f
 /// 4 for BDF 2, 10.7 for BDF 4), and the window has no split there.
 const RESOLVED: f64 = 0.5;
 
-/// `|h s|` at which the error message says a zero `s` is resolved (BDF 1-6
-/// within 0.1 of `e^{h s}` in logarithm).
-const RESOLVED_HS: f64 = 0.5;
-
 /// Largest modulus of a damped zero's root: no closer to the unit circle
 /// than the robot's own slowest modes (20 1/s on industrial6, 0.990 at 0.5
 /// ms). BDF 2 damps a real zero so from `h s` = 4.04 on, and industrial6's
@@ -325,7 +338,13 @@ pub(crate) struct Roots {
 /// The roots of the recurrence with companion matrix `phi` (BDF weights
 /// `alpha`, sample time `h`, `free` internal coordinates), classified. Errors:
 /// a growing root whose mode decays in continuous time (`Re s < 0`, the
-/// BDF's artefact), and an unstable zero the BDF neither resolves nor damps.
+/// BDF's artefact), and, for BDF 3-6, an unstable zero the BDF neither
+/// resolves nor damps. BDF 1-2 take such a zero as its root lies: inside the
+/// unit circle with the damped zeros, outside with the unstable ones (at
+/// the BDF's rate). Their windows split wherever no root is on the circle;
+/// on industrial6 and a 15-DOF arm, zeros of 490-910 1/s at `|h s|` = 1.0-1.2
+/// so solved (0.5 ms) track a 50 mm circle to 0.0012 mm and better in
+/// closed loop, refused before.
 fn roots(phi: &DMatrix<f64>, h: f64, alpha: &[f64], free: usize) -> Result<Roots, BoundaryError> {
     let schur = nalgebra::Schur::try_new(phi.clone(), f64::EPSILON, 100_000).ok_or(BoundaryError::Dichotomy)?;
     let roots = schur.complex_eigenvalues();
@@ -334,29 +353,32 @@ fn roots(phi: &DMatrix<f64>, h: f64, alpha: &[f64], free: usize) -> Result<Roots
         return Err(BoundaryError::Dichotomy);
     }
     let order = alpha.len() - 1;
-    let zeros: Vec<(Complex<f64>, Complex<f64>)> =
-        roots.iter().filter(|zeta| zeta.im >= 0.0).map(|zeta| (*zeta, continuous_eigenvalue(*zeta, alpha, h))).collect();
+    let zeros: Vec<(Complex<f64>, Complex<f64>)> = roots.iter().map(|zeta| (*zeta, continuous_eigenvalue(*zeta, alpha, h))).collect();
     let mut spurious: Vec<f64> =
-        zeros.iter().filter(|(zeta, s)| zeta.norm() > 1.0 && s.re < 0.0).map(|(_, s)| s.im.abs() / (2.0 * std::f64::consts::PI)).collect();
+        zeros.iter().filter(|(zeta, s)| zeta.im >= 0.0 && zeta.norm() > 1.0 && s.re < 0.0).map(|(_, s)| s.im.abs() / (2.0 * std::f64::consts::PI)).collect();
     if !spurious.is_empty() {
         spurious.sort_by(f64::total_cmp);
         return Err(BoundaryError::Unresolved { order, h, frequencies_hz: spurious });
     }
-    let (mut damped_zeros, mut unresolved, mut largest_hs) = (Vec::new(), Vec::new(), 0.0_f64);
-    for (principal, s) in principal_roots(&zeros, h) {
-        if principal.norm().ln() >= RESOLVED * h * s.re {
+    let (mut damped_zeros, mut unresolved) = (Vec::new(), Vec::new());
+    let a_stable = order <= crate::A_STABLE_ORDER;
+    // a zero's parasitic root may lie in the other half-plane than its principal one
+    for (principal, s) in principal_roots(&zeros, h).into_iter().filter(|(_, s)| s.im >= 0.0) {
+        if resolves(principal, s, h) {
             continue;
         }
-        if principal.norm() <= DAMPED {
+        if principal.norm() <= DAMPED || (a_stable && principal.norm() < 1.0) {
             damped_zeros.push(s.re);
-        } else {
-            unresolved.push(s.re);
-            largest_hs = largest_hs.max((s * h).norm());
+        } else if !a_stable {
+            unresolved.push(s);
         }
     }
     if !unresolved.is_empty() {
-        unresolved.sort_by(f64::total_cmp);
-        return Err(BoundaryError::UnresolvedZero { order, h, rates: unresolved, largest_hs });
+        let largest_hs = unresolved.iter().fold(0.0_f64, |m, s| m.max((s * h).norm()));
+        let resolving_h = resolving_sample_time(&unresolved, h, alpha);
+        let mut rates: Vec<f64> = unresolved.iter().map(|s| s.re).collect();
+        rates.sort_by(f64::total_cmp);
+        return Err(BoundaryError::UnresolvedZero { order, h, rates, largest_hs, resolving_h });
     }
     let mut unstable: Vec<f64> = logs.iter().copied().filter(|r| *r > 0.0).collect();
     let mut stable: Vec<f64> = logs.iter().filter(|r| **r < 0.0).map(|r| -r).collect();
@@ -365,6 +387,35 @@ fn roots(phi: &DMatrix<f64>, h: f64, alpha: &[f64], free: usize) -> Result<Roots
     stable.truncate((2 * free).saturating_sub(unstable.len()));
     damped_zeros.sort_by(f64::total_cmp);
     Ok(Roots { unstable_rates: unstable, stable_rates: stable, damped_zeros })
+}
+
+/// Whether the BDF's principal root `zeta` resolves the unstable zero `s`:
+/// it keeps [`RESOLVED`] of the zero's growth per sample.
+fn resolves(zeta: Complex<f64>, s: Complex<f64>, h: f64) -> bool {
+    zeta.norm().ln() >= RESOLVED * h * s.re
+}
+
+/// The BDF's principal root for the mode `e^{s t}` at sample time `h`: of
+/// the `k` roots of `sum_i alpha_i zeta^-i = h s` the largest, as
+/// [`principal_roots`] takes it.
+fn principal_root(s: Complex<f64>, h: f64, alpha: &[f64]) -> Complex<f64> {
+    // (alpha_0 - h s) zeta^k + alpha_1 zeta^(k-1) + .. + alpha_k = 0
+    let (order, lead) = (alpha.len() - 1, Complex::new(alpha[0], 0.0) - s * h);
+    let companion = DMatrix::from_fn(order, order, |r, c| match r {
+        0 => -Complex::new(alpha[c + 1], 0.0) / lead,
+        _ if c + 1 == r => Complex::new(1.0, 0.0),
+        _ => Complex::new(0.0, 0.0),
+    });
+    let roots = nalgebra::Schur::new(companion).eigenvalues().unwrap_or_default();
+    roots.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm())).unwrap_or_default()
+}
+
+/// A sample time at which the BDF resolves all the unstable zeros `zeros`
+/// ([`resolves`]): the largest of `h`, `0.95 h`, `0.95^2 h`, .. (near the
+/// imaginary axis the BDF's damping, not `|h s|`, decides).
+fn resolving_sample_time(zeros: &[Complex<f64>], h: f64, alpha: &[f64]) -> f64 {
+    let resolved_at = |t: f64| zeros.iter().all(|s| resolves(principal_root(*s, t, alpha), *s, t));
+    std::iter::successors(Some(h), |t| Some(t * 0.95)).take(1000).find(|t| resolved_at(*t)).unwrap_or(h * 0.95_f64.powi(1000))
 }
 
 /// Each unstable zero `s` (`Re s > 0`) of `(root, s)` pairs with its
@@ -416,12 +467,23 @@ mod tests {
     /// The companion matrix of BDF `order`'s recurrence for `eta'' = s^2 eta`
     /// (zeros `+s` and `-s`), both derivatives BDF differences.
     fn saddle(s: f64, h: f64, order: usize) -> (DMatrix<f64>, Vec<f64>) {
+        second_order(0.0, -s * s, h, order)
+    }
+
+    /// The same for `eta'' - 2 Re s eta' + |s|^2 eta = 0` (zeros `s` and its
+    /// conjugate).
+    fn oscillator(s: Complex<f64>, h: f64, order: usize) -> (DMatrix<f64>, Vec<f64>) {
+        second_order(-2.0 * s.re, s.norm_sqr(), h, order)
+    }
+
+    /// The same for `eta'' + c eta' + k eta = 0`.
+    fn second_order(c: f64, k: f64, h: f64, order: usize) -> (DMatrix<f64>, Vec<f64>) {
         let (alpha, beta) = crate::weights(order);
         let depth = beta.len() - 1;
-        let lead = beta[0] / (h * h) - s * s;
+        let weight = |i: usize| beta[i] / (h * h) + c * alpha.get(i).copied().unwrap_or(0.0) / h + if i == 0 { k } else { 0.0 };
         let mut phi = DMatrix::zeros(depth, depth);
         for i in 1..=depth {
-            phi[(0, i - 1)] = -beta[i] / (h * h) / lead;
+            phi[(0, i - 1)] = -weight(i) / weight(0);
         }
         for r in 1..depth {
             phi[(r, r - 1)] = 1.0;
@@ -429,9 +491,27 @@ mod tests {
         (phi, alpha)
     }
 
+    /// Near the imaginary axis BDF 2's damping, not `|h s|`, decides: a zero
+    /// at +30 +- 3100i 1/s (a robot's near where its zero crosses the axis)
+    /// grows by 9 1/s under BDF 2 at 0.1 ms although `|h s|` = 0.31, and one
+    /// at +20 +- 3100i decays; BDF 2 takes each as its root lies.
+    #[test]
+    fn bdf_2_takes_a_zero_it_does_not_resolve_as_its_root_lies() {
+        let h = 1e-4;
+        let (phi, alpha) = oscillator(Complex::new(30.0, 3100.0), h, 2);
+        let growing = roots(&phi, h, &alpha, 1).unwrap();
+        assert!(growing.unstable_rates.len() == 2 && growing.unstable_rates.iter().all(|r| *r > 5.0 && *r < 15.0), "{growing:?}");
+        assert!(growing.damped_zeros.is_empty(), "{growing:?}");
+        let (phi, alpha) = oscillator(Complex::new(20.0, 3100.0), h, 2);
+        let decaying = roots(&phi, h, &alpha, 1).unwrap();
+        assert!(decaying.unstable_rates.is_empty() && decaying.damped_zeros.len() == 1, "{decaying:?}");
+        assert!((decaying.damped_zeros[0] - 20.0).abs() < 1e-6 * 3100.0, "{decaying:?}");
+    }
+
     /// A zero well resolved grows at its own rate; at `h s` = 7.76 (an
-    /// imported Panda's at 0.5 ms) BDF 4's root is -1.28 and refused, while
-    /// BDF 2 damps it (root -0.48); at `h s` = 3 BDF 2's root is -1.55, refused.
+    /// imported Panda's at 0.5 ms) BDF 4's root is -1.28 and refused, with a
+    /// sample time that resolves it, while BDF 2 damps it (root -0.48); at
+    /// `h s` = 3 BDF 2's root is -1.55, taken as growing at its rate.
     #[test]
     fn an_unstable_zero_is_resolved_damped_or_refused_by_its_h_s() {
         let (s, h) = (15_512.0, 0.0005);
@@ -440,13 +520,19 @@ mod tests {
         assert_eq!((resolved.unstable_rates.len(), resolved.damped_zeros.len()), (1, 0));
         assert!((resolved.unstable_rates[0] - s).abs() < 1e-3 * s, "{:?}", resolved.unstable_rates);
         let (phi, alpha) = saddle(s, h, 4);
-        let Err(BoundaryError::UnresolvedZero { order: 4, rates, largest_hs, .. }) = roots(&phi, h, &alpha, 1) else { panic!("BDF 4 at h s = 7.76") };
+        let Err(BoundaryError::UnresolvedZero { order: 4, rates, largest_hs, resolving_h, .. }) = roots(&phi, h, &alpha, 1) else {
+            panic!("BDF 4 at h s = 7.76")
+        };
         assert!((rates[0] - s).abs() < 1e-6 * s && (largest_hs - s * h).abs() < 1e-6, "{rates:?}, {largest_hs}");
+        let (phi, alpha) = saddle(s, resolving_h, 4);
+        assert_eq!(roots(&phi, resolving_h, &alpha, 1).map(|r| r.unstable_rates.len()), Ok(1), "at the named h = {resolving_h:.3e} s");
         let (phi, alpha) = saddle(s, h, 2);
         let damped = roots(&phi, h, &alpha, 1).unwrap();
         assert!(damped.unstable_rates.is_empty() && damped.damped_zeros.len() == 1 && (damped.damped_zeros[0] - s).abs() < 1e-6 * s, "{damped:?}");
         let (phi, alpha) = saddle(s, 3.0 / s, 2);
-        assert!(matches!(roots(&phi, 3.0 / s, &alpha, 1), Err(BoundaryError::UnresolvedZero { order: 2, .. })));
+        let outside = roots(&phi, 3.0 / s, &alpha, 1).unwrap();
+        let rate = 1.55_f64.ln() * s / 3.0;
+        assert!(outside.unstable_rates.len() == 1 && (outside.unstable_rates[0] - rate).abs() < 0.01 * rate, "{outside:?}: BDF 2's root -1.55");
     }
 
     #[test]

@@ -27,7 +27,7 @@ use boundary::{BoundaryError, RestBoundary};
 use flexdae_model::{Model, State, Trig};
 use flexdae_solver::{InitialError, RowRoles, bdf, initial_state_at_rest};
 use horizon::{Horizon, Positions};
-use nalgebra::SVector;
+use nalgebra::{Complex, SVector};
 pub use preview::{Preview, PreviewError, PreviewRun, PreviewRunError, PreviewSample, run_preview};
 use std::fmt;
 
@@ -87,12 +87,20 @@ pub enum NoncausalError {
     Rest(InitialError),
     /// The boundary conditions at a rest state.
     Boundary(BoundaryError),
-    /// The start and end rest states have different numbers of unstable roots.
+    /// The start and end rest states have different numbers of unstable
+    /// roots: a zero crosses between the two halves of the plane on the way
+    /// (on every path between them), and no rest-to-rest stable inversion
+    /// exists. A zero that enters the right half-plane would have to be at
+    /// rest both before and after (one condition too many), one that leaves
+    /// it at neither (one too few).
     UnstableCount {
         /// At the start.
         start: usize,
         /// At the end.
         end: usize,
+        /// Where on the path the number first differs from the start's, if a
+        /// rest state there is found.
+        crossing: Option<Crossing>,
     },
     /// The window failed, and at a rest state on the path (of the start
     /// guess) the internal dynamics have no split like the start's: a zero
@@ -128,8 +136,16 @@ impl fmt::Display for NoncausalError {
             Self::Input(why) => write!(f, "{why}"),
             Self::Rest(e) => write!(f, "rest state: {e}"),
             Self::Boundary(e) => write!(f, "boundary conditions: {e}"),
-            Self::UnstableCount { start, end } => {
-                write!(f, "the zero dynamics have {start} unstable roots at the start and {end} at the end: no stable inversion between them")
+            Self::UnstableCount { start, end, crossing } => {
+                write!(f, "the zero dynamics have {start} unstable roots at the start and {end} at the end")?;
+                if let Some(crossing) = crossing {
+                    write!(f, "; {crossing}")?;
+                }
+                write!(
+                    f,
+                    ": a rest-to-rest stable inversion does not exist between two rest states whose numbers differ (on any path): \
+                     end the move, at rest, before the number changes (flexdae analyze lists the zeros at a configuration)"
+                )
             }
             Self::AlongPath { t, cause } => write!(f, "at t = {t:.4} s on the path (its rest state): {cause}"),
             Self::Singular { t } => write!(f, "singular Newton matrix of the window near t = {t:.6} s"),
@@ -142,6 +158,32 @@ impl fmt::Display for NoncausalError {
 }
 
 impl std::error::Error for NoncausalError {}
+
+/// Where the number of unstable roots changes along the path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crossing {
+    /// Time on the path of the first rest state with another number, s.
+    pub t: f64,
+    /// That number there.
+    pub here: usize,
+    /// The zero whose root crossed the unit circle (`Im s >= 0`, 1/s): of
+    /// the two rest states, the unstable root nearest the circle.
+    pub zero: Complex<f64>,
+    /// Its `|h s|`.
+    pub hs: f64,
+}
+
+impl fmt::Display for Crossing {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let Self { t, here, zero, hs } = self;
+        write!(f, "{here} from t = {t:.4} s on, where the zero at {:+.1}{:+.1}i 1/s (|h s| = {hs:.2}) ", zero.re, zero.im)?;
+        if *hs < 1.0 {
+            write!(f, "is near the imaginary axis (its BDF root crosses the unit circle)")
+        } else {
+            write!(f, "is resolved by the BDF on one side and damped on the other (a smaller h resolves it on both)")
+        }
+    }
+}
 
 /// Why a rest state along the path has no split like the start's.
 #[derive(Debug, Clone, PartialEq)]
@@ -168,7 +210,8 @@ impl fmt::Display for PathCause {
                 write!(
                     f,
                     "the zero dynamics have {here} unstable root(s) ([{}] 1/s) against {start} at the start: they change along the \
-                     path (a zero crosses the imaginary axis, or passes through infinity where the decoupling is singular), so \
+                     path (a zero crosses the imaginary axis, or a fast zero's BDF root crosses the unit circle as |h s| passes 4 \
+                     at BDF 2, where the decoupling is nearly singular), so \
                      the window has no one split into a stable and an unstable part",
                     list.join(", ")
                 )
@@ -237,7 +280,7 @@ fn samples(seconds: f64, h: f64) -> usize {
 /// `highest`, unless its discretisation of the internal dynamics makes a
 /// decaying mode grow ([`BoundaryError::Unresolved`]) or misses an unstable
 /// zero ([`BoundaryError::UnresolvedZero`]); then BDF 2, which is A-stable
-/// and damps a real zero beyond `h s` = 4.04, with the error of `highest`.
+/// and takes every zero as its root lies, with the error of `highest`.
 /// (BDF 3 is not A-stable either, and an order that only just resolves the internal
 /// dynamics leaves lightly damped roots near the unit circle, which slow the
 /// window's Newton iteration down to its rounding.)
@@ -263,6 +306,18 @@ pub fn resolved_order<R: Model<N, M>, const N: usize, const M: usize>(
         }
         Err(e) => Err(NoncausalError::Boundary(e)),
     }
+}
+
+/// The decaying internal modes that BDF `order` at `h` makes grow at the
+/// rest state `x` ([`BoundaryError::Unresolved`]), if any: the causal
+/// solver at that order lets them grow as well (its Newton iteration then
+/// fails at a tiny residual once they dominate), so it is refused before.
+/// `None` also where the internal dynamics cannot be linearised there.
+pub fn grown_decaying_modes<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, h: f64, order: usize, x: &State<N, M>) -> Option<BoundaryError> {
+    let roles = RowRoles::of::<R>()?;
+    let (alpha, beta) = weights(order.clamp(1, bdf::MAX_ORDER));
+    let recurrence = boundary::Recurrence::at_rest(robot, &roles, x, h, &alpha, &beta).ok()?;
+    recurrence.roots(h, &alpha).err().filter(|e| matches!(e, BoundaryError::Unresolved { .. }))
 }
 
 /// The highest A-stable BDF order.
@@ -333,7 +388,8 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
     let boundary = |x: &State<N, M>| RestBoundary::at_rest(robot, &roles, x, h, &alpha, &beta).map_err(NoncausalError::Boundary);
     let (start, end) = (boundary(&first)?, boundary(&last)?);
     if start.unstable() != end.unstable() {
-        return Err(NoncausalError::UnstableCount { start: start.unstable(), end: end.unstable() });
+        let crossing = crossing_along(robot, &roles, (z, &first), h, (&alpha, &beta), start.unstable());
+        return Err(NoncausalError::UnstableCount { start: start.unstable(), end: end.unstable(), crossing });
     }
     let pre = match options.pre_actuation {
         Some(t) => t,
@@ -380,7 +436,7 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
         t_first: t0,
         slope_stride: SLOPE_STRIDE,
     };
-    let rests = rest_states_along(&horizon, &first);
+    let rests = rest_states_along(robot, &horizon.z, &first);
     let guess = quasi_static_guess(horizon.z.len(), &first, &rests);
     let (q, convergence) = solve_positions(&mut horizon, Positions::new(guess), options.max_iterations, progress).map_err(|failure| match failure {
         NoncausalError::Singular { .. } | NoncausalError::NotConverged { .. } | NoncausalError::NotFinite { .. } => explained(&horizon, &rests, failure),
@@ -398,20 +454,48 @@ struct Convergence {
 /// The rest state of the window's reference every [`GUESS_STRIDE`] samples
 /// and at the last, each solved from the one before (`None` where there is
 /// none near it: a fast pass through a singular-looking region).
-fn rest_states_along<R: Model<N, M>, const N: usize, const M: usize>(horizon: &Horizon<'_, R, N, M>, first: &State<N, M>) -> Vec<(usize, Option<State<N, M>>)> {
-    let last = horizon.z.len() - 1;
+fn rest_states_along<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    z: &[SVector<f64, M>],
+    first: &State<N, M>,
+) -> Vec<(usize, Option<State<N, M>>)> {
+    let last = z.len() - 1;
     let mut previous = first.q_a;
     (GUESS_STRIDE..last)
         .step_by(GUESS_STRIDE)
         .chain(std::iter::once(last))
         .map(|n| {
-            let rest = initial_state_at_rest(horizon.robot, &horizon.z[n], &previous).ok();
+            let rest = initial_state_at_rest(robot, &z[n], &previous).ok();
             if let Some(x) = &rest {
                 previous = x.q_a;
             }
             (n, rest)
         })
         .collect()
+}
+
+/// The first rest state along the path `z` (from its first, `first`) whose
+/// number of unstable roots differs from `start`'s ([`Crossing`]).
+fn crossing_along<R: Model<N, M>, const N: usize, const M: usize>(
+    robot: &R,
+    roles: &RowRoles<N, M>,
+    (z, first): (&[SVector<f64, M>], &State<N, M>),
+    h: f64,
+    (alpha, beta): (&[f64], &[f64]),
+    start: usize,
+) -> Option<Crossing> {
+    let unstable_at = |x: &State<N, M>| boundary::Recurrence::at_rest(robot, roles, x, h, alpha, beta).ok()?.unstable_zeros(h, alpha);
+    let mut before = unstable_at(first)?;
+    for (n, rest) in rest_states_along(robot, z, first) {
+        let Some(here) = rest.as_ref().and_then(unstable_at) else { continue };
+        if here.len() != start {
+            let crossed = if here.len() > start { &here } else { &before };
+            let (_, zero) = crossed.iter().find(|(_, s)| s.im >= 0.0)?;
+            return Some(Crossing { t: n as f64 * h, here: here.len(), zero: *zero, hs: (zero * h).norm() });
+        }
+        before = here;
+    }
+    None
 }
 
 /// The start guess of the window: the rest states ([`rest_states_along`]),

@@ -67,7 +67,16 @@ fn industrial_move(
     h: f64,
     seconds: f64,
 ) -> (SVector<f64, 12>, Vec<SVector<f64, 6>>, impl Fn(f64) -> SVector<f64, 6>) {
-    let guess = actuated_at::<flexdae_industrial6::Industrial6, 12, 6>(0.3);
+    industrial_move_from(robot, actuated_at::<flexdae_industrial6::Industrial6, 12, 6>(0.3), h, seconds)
+}
+
+/// The same move from the arm at `guess`.
+fn industrial_move_from(
+    robot: &flexdae_industrial6::Industrial6,
+    guess: SVector<f64, 12>,
+    h: f64,
+    seconds: f64,
+) -> (SVector<f64, 12>, Vec<SVector<f64, 6>>, impl Fn(f64) -> SVector<f64, 6>) {
     let start = robot.output(&guess);
     let step = PolynomialStep::new(0.01, 0.2, 6);
     let direction = SVector::<f64, 6>::from([0.6, 0.5, 0.62, 0.0, 0.0, 0.0]);
@@ -119,6 +128,30 @@ fn an_order_that_makes_a_decaying_mode_grow_is_refused_and_bdf2_taken() {
     let (position, orientation) = (errors.fixed_rows::<3>(0).amax(), errors.fixed_rows::<3>(3).amax());
     println!("BDF 2 at 1 ms, T_pre {:.4} s: path error {position:.3e} m, orientation error {orientation:.3e} rad", solution.pre_actuation);
     assert!(position < 1e-5 && orientation < 1e-5, "{position:.3e} m, {orientation:.3e} rad");
+}
+
+/// With its motors at (-0.91, -0.40, 0.53, 0.51, 1.05, -0.19) rad the
+/// 6-axis robot is minimum phase, but BDF 4 at 0.5 ms makes a decaying
+/// internal mode grow: named before a causal solve, which at BDF 4 indeed
+/// fails on the move (its Newton iteration at a tiny residual), and not at
+/// BDF 2, which follows it.
+#[test]
+fn a_causal_order_that_makes_a_decaying_mode_grow_is_named_before_the_solve() {
+    use flexdae_industrial6::Industrial6;
+    use flexdae_inversion::grown_decaying_modes;
+    let robot = Industrial6::nominal();
+    let motors = [-0.91, -0.40, 0.53, 0.51, 1.05, -0.19];
+    let guess = SVector::from_fn(|k, _| Industrial6::INFO.motors.iter().position(|m| *m == Industrial6::INFO.dofs[k]).map_or(0.0, |j| motors[j]));
+    let (guess, z, _) = industrial_move_from(&robot, guess, H, 0.3);
+    let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
+    let poles = flexdae_solver::zero_dynamics::zero_dynamics(&robot, &x0, &SVector::zeros()).unwrap();
+    assert!(poles.iter().all(|p| p.re < 0.0), "minimum phase: {poles:?}");
+    let Some(BoundaryError::Unresolved { order: 4, frequencies_hz, .. }) = grown_decaying_modes(&robot, H, 4, &x0) else { panic!("BDF 4 at 0.5 ms") };
+    println!("BDF 4 makes the modes at {frequencies_hz:?} Hz grow");
+    assert_eq!(grown_decaying_modes(&robot, H, 2, &x0), None);
+    let causal = |order| solve_trajectory(robot.clone(), H, order, x0, 0.0, &z, Options::default());
+    assert!(causal(4).is_err_and(|e| e.step_error().is_some()), "the causal BDF 4 feedforward was expected to fail");
+    assert!(causal(2).is_ok());
 }
 
 /// Where BDF 4's window solves, the solve that may fall back to BDF 2 gives
