@@ -210,8 +210,8 @@ impl fmt::Display for PathCause {
                 write!(
                     f,
                     "the zero dynamics have {here} unstable root(s) ([{}] 1/s) against {start} at the start: they change along the \
-                     path (a zero crosses the imaginary axis, or a fast zero's BDF root crosses the unit circle as |h s| passes 4 \
-                     at BDF 2, where the decoupling is nearly singular), so \
+                     path (a zero crosses the imaginary axis, or passes through infinity where the decoupling is nearly singular, \
+                     or a fast zero's BDF root crosses the unit circle as |h s| passes 4 at BDF 2), so \
                      the window has no one split into a stable and an unstable part",
                     list.join(", ")
                 )
