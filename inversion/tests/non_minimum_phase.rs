@@ -154,6 +154,34 @@ fn a_causal_order_that_makes_a_decaying_mode_grow_is_named_before_the_solve() {
     assert!(causal(2).is_ok());
 }
 
+/// With its motors at (0.04, 0.31, 0, 0.36, -0.09, -0.49) rad the 6-axis
+/// robot's one unstable pair of zeros, +486.6 +- 1971.4i 1/s (`|h s|` = 1.02 at
+/// 0.5 ms), is one BDF 2 does not resolve: its root keeps less than half of
+/// the zero's growth. Taken as its root lies (outside the unit circle), the
+/// window solves, with pre-actuation from the BDF's rate (169.5 1/s), and
+/// the plant follows its torques. (BDF 2 refused it before; BDF 4, which
+/// amplifies near the imaginary axis, resolves it.)
+#[test]
+fn bdf_2_inverts_an_unstable_zero_it_does_not_resolve() {
+    use flexdae_industrial6::Industrial6;
+    let robot = Industrial6::nominal();
+    let motors = [0.04, 0.31, 0.0, 0.36, -0.09, -0.49];
+    let guess = SVector::from_fn(|k, _| Industrial6::INFO.motors.iter().position(|m| *m == Industrial6::INFO.dofs[k]).map_or(0.0, |j| motors[j]));
+    let (guess, z, at) = industrial_move_from(&robot, guess, H, 0.25);
+    let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
+    let poles = flexdae_solver::zero_dynamics::zero_dynamics(&robot, &x0, &SVector::zeros()).unwrap();
+    let unstable: Vec<_> = poles.iter().filter(|p| p.re > 0.0).collect();
+    assert!(unstable.len() == 2 && unstable.iter().all(|p| (p.re - 486.6).abs() < 1.0 && ((**p * H).norm() - 1.02).abs() < 0.01), "{unstable:?}");
+    let options = NoncausalOptions { post_actuation: Some(0.05), ..NoncausalOptions::default() };
+    let solution = solve_noncausal(&robot, H, 2, &z, &guess, &options).unwrap();
+    println!("unstable rates {:?} 1/s, T_pre {:.4} s, {} iterations", solution.unstable_rates, solution.pre_actuation, solution.iterations);
+    assert!(solution.unstable_rates.len() == 2 && solution.unstable_rates.iter().all(|r| *r > 0.0 && *r < 0.5 * 486.6), "{:?}", solution.unstable_rates);
+    let errors = closed_loop_errors(&robot, H, solution.t[0], &solution.u, &solution.states, at);
+    let (position, orientation) = (errors.fixed_rows::<3>(0).amax(), errors.fixed_rows::<3>(3).amax());
+    println!("closed-loop plant: path error {position:.3e} m, orientation error {orientation:.3e} rad");
+    assert!(position < 1e-5 && orientation < 1e-5, "{position:.3e} m, {orientation:.3e} rad");
+}
+
 /// Where BDF 4's window solves, the solve that may fall back to BDF 2 gives
 /// BDF 4's solution bit for bit and says it did not fall back. (The fall-back
 /// itself was tried on robots not in the repository: see the README.)
