@@ -136,3 +136,25 @@ fn angle_outputs_a_turn_apart_are_one_pose() {
     }
     assert!(checked >= 2, "robots with angle outputs: {checked}");
 }
+
+/// The rest state of industrial6 near its wrist singularity (axis 5 at
+/// -0.011 rad: sample 1321 of a 50 mm circle of `demo-industrial` from the
+/// motors at (-0.68, -0.57, -1.03, -0.08, -0.13, 0.75) rad, solved from
+/// there): full Newton's steps jitter at 1e-14 to 1e-13, above the
+/// well-conditioned floor. They used to run out of iterations ("Newton
+/// stopped after 100 iterations at residual 2.201e-14"); compared step to
+/// step, they end the iteration at that floor. The state is checked here on
+/// its own equations: the arm balanced and the tool on the reference.
+#[test]
+fn a_rest_state_near_a_wrist_singularity_ends_at_its_rounding_floor() {
+    use flexdae_industrial6::Industrial6;
+    let robot = Industrial6::nominal();
+    let z = SVector::<f64, 6>::from([-0.4667786361901072, 0.4033889858880238, 3.383427470293596, -2.4063194336278175, -1.4116690371440723, 2.3961673675789514]);
+    let motors = [-0.68, -0.57, -1.03, -0.08, -0.13, 0.75];
+    let guess = SVector::<f64, 12>::from_fn(|k, _| Industrial6::INFO.motors.iter().position(|m| *m == Industrial6::INFO.dofs[k]).map_or(0.0, |j| motors[j]));
+    let x = initial_state_at_rest(&robot, &z, &guess).unwrap();
+    let (residual, gravity) = (robot.arm_residual(&x, &SVector::zeros()).amax(), robot.gravity(&x.q_a).amax());
+    let output_error = (robot.output(&x.q_a) - z).amax();
+    println!("arm residual {residual:.3e} N m against gravity {gravity:.3e} N m, output error {output_error:.3e}");
+    assert!(residual < 1e-9 * gravity && output_error < 1e-12, "{residual:.3e}, {output_error:.3e}");
+}

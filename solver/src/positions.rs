@@ -520,7 +520,12 @@ fn arm_positions<const N: usize, const M: usize, R: Model<N, M>>(
         let evaluation = problem.equations(&arm_move, q_m, &point, cache, iterations)?;
         if evaluation.fresh {
             refreshes += 1;
-            (steps.fresh, steps.previous) = (true, None);
+            // a fresh matrix's step is not compared with a kept one's; in full
+            // Newton (a fresh matrix every iteration) with the last fresh one's,
+            // so that its contraction can end the iteration at a badly
+            // conditioned robot's floor
+            let full_newton = settings.refresh_contraction <= 0.0;
+            (steps.fresh, steps.previous) = (true, steps.previous.filter(|_| full_newton));
         }
         let (step, size) = newton_step(cache, &evaluation.equations, settings, iterations)?;
         arm_move -= step;
