@@ -243,9 +243,8 @@ impl Recurrence {
         if self.phi.nrows() == 0 {
             return Some(Vec::new());
         }
-        let schur = nalgebra::Schur::try_new(self.phi.clone(), f64::EPSILON, 100_000)?;
         let mut outside: Vec<(Complex<f64>, Complex<f64>)> =
-            schur.complex_eigenvalues().iter().filter(|zeta| zeta.norm() > 1.0).map(|zeta| (*zeta, continuous_eigenvalue(*zeta, alpha, h))).collect();
+            eigenvalues(&self.phi)?.into_iter().filter(|zeta| zeta.norm() > 1.0).map(|zeta| (zeta, continuous_eigenvalue(zeta, alpha, h))).collect();
         outside.sort_by(|a, b| a.0.norm().total_cmp(&b.0.norm()));
         Some(outside)
     }
@@ -346,8 +345,7 @@ pub(crate) struct Roots {
 /// so solved (0.5 ms) track a 50 mm circle to 0.0012 mm and better in
 /// closed loop, refused before.
 fn roots(phi: &DMatrix<f64>, h: f64, alpha: &[f64], free: usize) -> Result<Roots, BoundaryError> {
-    let schur = nalgebra::Schur::try_new(phi.clone(), f64::EPSILON, 100_000).ok_or(BoundaryError::Dichotomy)?;
-    let roots = schur.complex_eigenvalues();
+    let roots = eigenvalues(phi).ok_or(BoundaryError::Dichotomy)?;
     let logs: Vec<f64> = roots.iter().map(|zeta| zeta.norm().ln() / h).collect();
     if logs.iter().any(|r| r.abs() * h < 1e-9) {
         return Err(BoundaryError::Dichotomy);
@@ -387,6 +385,12 @@ fn roots(phi: &DMatrix<f64>, h: f64, alpha: &[f64], free: usize) -> Result<Roots
     stable.truncate((2 * free).saturating_sub(unstable.len()));
     damped_zeros.sort_by(f64::total_cmp);
     Ok(Roots { unstable_rates: unstable, stable_rates: stable, damped_zeros })
+}
+
+/// The eigenvalues of the companion matrix `phi` (real Schur form), `None`
+/// where the iteration does not converge.
+fn eigenvalues(phi: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    nalgebra::Schur::try_new(phi.clone(), f64::EPSILON, 100_000).map(|schur| schur.complex_eigenvalues().iter().copied().collect())
 }
 
 /// Whether the BDF's principal root `zeta` resolves the unstable zero `s`:

@@ -180,7 +180,10 @@ impl fmt::Display for Crossing {
         if *hs < 1.0 {
             write!(f, "is near the imaginary axis (its BDF root crosses the unit circle)")
         } else {
-            write!(f, "is resolved by the BDF on one side and damped on the other (a smaller h resolves it on both)")
+            write!(
+                f,
+                "is taken by the BDF as growing on one side and as damped on the other (at another h both may agree, unless the zero passes through infinity)"
+            )
         }
     }
 }
@@ -312,10 +315,14 @@ pub fn resolved_order<R: Model<N, M>, const N: usize, const M: usize>(
 /// rest state `x` ([`BoundaryError::Unresolved`]), if any: the causal
 /// solver at that order lets them grow as well (its Newton iteration then
 /// fails at a tiny residual once they dominate), so it is refused before.
-/// `None` also where the internal dynamics cannot be linearised there.
+/// `None` also where the internal dynamics cannot be linearised there, or
+/// for an order out of range.
 pub fn grown_decaying_modes<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, h: f64, order: usize, x: &State<N, M>) -> Option<BoundaryError> {
+    if !(1..=bdf::MAX_ORDER).contains(&order) {
+        return None;
+    }
     let roles = RowRoles::of::<R>()?;
-    let (alpha, beta) = weights(order.clamp(1, bdf::MAX_ORDER));
+    let (alpha, beta) = weights(order);
     let recurrence = boundary::Recurrence::at_rest(robot, &roles, x, h, &alpha, &beta).ok()?;
     recurrence.roots(h, &alpha).err().filter(|e| matches!(e, BoundaryError::Unresolved { .. }))
 }
