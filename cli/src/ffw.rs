@@ -2,8 +2,7 @@
 
 use crate::robot::resolve;
 use flexdae_inversion::{
-    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, grown_decaying_modes, resolved_order, run_preview,
-    solve_noncausal_falling_back,
+    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, order_grows_modes, resolved_order, run_preview, solve_noncausal_falling_back,
 };
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
@@ -209,13 +208,6 @@ pub fn not_minimum_phase<const N: usize, const M: usize, R: Model<N, M>>(robot: 
         pole.re,
         frequency_hz(pole)
     ))
-}
-
-/// Why the causal solver at BDF `order` and sample time `h` would fail from
-/// the rest state `x0`: the decaying internal modes it makes grow
-/// ([`grown_decaying_modes`]), if any.
-pub fn order_grows_modes<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, h: f64, order: usize, x0: &State<N, M>) -> Option<String> {
-    grown_decaying_modes(robot, h, order, x0).map(|e| format!("{e}; the causal solver would let them grow too"))
 }
 
 /// A failure of [`solve_noncausal_falling_back`] at `order` on the reference

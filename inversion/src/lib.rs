@@ -327,6 +327,13 @@ pub fn grown_decaying_modes<R: Model<N, M>, const N: usize, const M: usize>(robo
     recurrence.roots(h, &alpha).err().filter(|e| matches!(e, BoundaryError::Unresolved { .. }))
 }
 
+/// Why the causal solver at BDF `order` and sample time `h` would fail from
+/// the rest state `x`: the decaying internal modes it makes grow
+/// ([`grown_decaying_modes`]), if any, as a message.
+pub fn order_grows_modes<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, h: f64, order: usize, x: &State<N, M>) -> Option<String> {
+    grown_decaying_modes(robot, h, order, x).map(|e| format!("{e}; the causal solver would let them grow too"))
+}
+
 /// The highest A-stable BDF order.
 pub const A_STABLE_ORDER: usize = 2;
 

@@ -191,7 +191,7 @@ impl RobotVisitor for Feedforward {
                 if let Some(why) = flexdae::ffw::not_minimum_phase(&robot, &x0) {
                     return Err(format!("{why}: use noncausal=True (the whole path, offline) or preview=True (the controller's solver)"));
                 }
-                if let Some(why) = flexdae::ffw::order_grows_modes(&robot, self.h, self.order.unwrap_or(1), &x0) {
+                if let Some(why) = flexdae_inversion::order_grows_modes(&robot, self.h, self.order.unwrap_or(1), &x0) {
                     return Err(why);
                 }
                 let solution = solve_trajectory(robot, self.h, self.order.unwrap_or(1), x0, 0.0, &z, Options::default()).map_err(|e| e.to_string())?;

@@ -13,7 +13,7 @@ use crate::pid::PidGains;
 use crate::plant::Accuracy;
 use crate::profile::{PolynomialStep, SnapProfile};
 use crate::run::{LoopSetup, Outcome, References, closed_loop, sample_outputs};
-use flexdae_inversion::{NoncausalOptions, Preview, grown_decaying_modes, solve_noncausal};
+use flexdae_inversion::{NoncausalOptions, Preview, order_grows_modes, solve_noncausal};
 use flexdae_model::{Model, State};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
 use nalgebra::SVector;
@@ -256,8 +256,8 @@ fn causal<R: Model<N, M>, const N: usize, const M: usize>(
     z: &[SVector<f64, M>],
     x0: &State<N, M>,
 ) -> Result<Feedforward<M>, SimError> {
-    if let Some(why) = grown_decaying_modes(robot, e.h, e.order, x0) {
-        return Err(SimError::setup(format!("{why}; the causal solver would let them grow too")));
+    if let Some(why) = order_grows_modes(robot, e.h, e.order, x0) {
+        return Err(SimError::setup(why));
     }
     let solution = solve_trajectory(robot.clone(), e.h, e.order, *x0, 0.0, z, Options::default()).map_err(SimError::solver)?;
     Ok(Feedforward { references: references(robot, e.h, solution.u, &solution.states), start: 0.0 })
