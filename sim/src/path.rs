@@ -51,6 +51,17 @@ impl CirclePath {
         out
     }
 
+    /// The tool's move from sample `k` (`t = k h`) to the next, to the
+    /// rounding of the move when the angle's moves are
+    /// ([`Motion::sample_move`]): the chord `2 r sin(dQ / 2)` along the
+    /// direction at the mean angle.
+    pub fn sample_move(&self, k: usize, h: f64) -> Vector3<f64> {
+        let turn = self.angle.sample_move(k, h);
+        let mean = self.angle.at(k as f64 * h)[0] + turn / 2.0;
+        let chord = 2.0 * self.radius * (turn / 2.0).sin();
+        (self.e2 * mean.cos() - self.e1 * mean.sin()) * chord
+    }
+
     /// Time the motion ends.
     pub fn duration(&self) -> f64 {
         self.angle.duration()
@@ -78,7 +89,7 @@ impl<const M: usize> OutputMap<M> {
         Self { position_index, fixed: *start }
     }
 
-    /// The outputs of Cartesian position (or derivative `k` if `derivative`).
+    /// The outputs of Cartesian position (or of a derivative or move if `derivative`).
     pub fn outputs(&self, cartesian: &Vector3<f64>, derivative: bool) -> SVector<f64, M> {
         SVector::from_fn(|i, _| match self.position_index[i] {
             Some(axis) => cartesian[axis],
@@ -98,6 +109,27 @@ impl<const M: usize> OutputMap<M> {
 mod tests {
     use super::*;
     use crate::profile::SnapProfile;
+
+    #[test]
+    fn moves_are_the_positions_differences_and_match_their_taylor_series() {
+        // the chord along the mean direction against the difference of two
+        // positions (to their rounding: of the angle, up to 2 pi, times the
+        // radius), and against the series of the analytic derivatives at h =
+        // 1e-5 (its first left-out term below 1e-15 of the move)
+        let angle = crate::profile::PolynomialStep::new(2.0 * std::f64::consts::PI, 0.8, 6);
+        let path = CirclePath::through(Vector3::new(2.0, 0.0, -0.3), Vector3::new(-1.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1.0), 0.025, angle);
+        let h = 1e-5;
+        let (mut off_differences, mut off_series) = (0.0_f64, 0.0_f64);
+        for k in (5_000..75_000).step_by(997) {
+            let (p, chord) = (path.from_centre(k as f64 * h), path.sample_move(k, h));
+            let difference = path.from_centre((k + 1) as f64 * h)[0] - p[0];
+            let series = p[1] * h + p[2] * (h * h / 2.0) + p[3] * (h.powi(3) / 6.0) + p[4] * (h.powi(4) / 24.0);
+            off_differences = off_differences.max((chord - difference).norm());
+            off_series = off_series.max((chord - series).norm() / series.norm());
+        }
+        println!("moves off the positions' differences by {off_differences:.1e} m, off their series by {off_series:.1e} of themselves");
+        assert!(off_differences < 16.0 * f64::EPSILON * 0.025 && off_series < 1e-14, "{off_differences:e} m, {off_series:e}");
+    }
 
     #[test]
     fn derivatives_match_finite_differences_and_radius_holds() {

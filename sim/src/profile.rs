@@ -11,6 +11,13 @@ pub trait Motion {
     fn duration(&self) -> f64;
     /// Times at which `s''''` jumps (its derivatives below are continuous).
     fn switch_times(&self) -> Vec<f64>;
+    /// The move `s((k + 1) h) - s(k h)` from sample `k` to the next. Here to
+    /// the rounding of `s`; a profile whose moves are known better gives them
+    /// to the rounding of the move (the torque holds the reference's fourth
+    /// difference, [`PolynomialStep`]).
+    fn sample_move(&self, k: usize, h: f64) -> f64 {
+        self.at((k + 1) as f64 * h)[0] - self.at(k as f64 * h)[0]
+    }
 }
 
 /// `s(t) = distance * p(t / T)` with the polynomial `p` of degree `2 n + 1`
@@ -39,6 +46,36 @@ impl PolynomialStep {
             coefficients[n + 1 + k] = sign * binomial(n + k, k) * binomial(2 * n + 1, n - k);
         }
         Self { distance, time, coefficients }
+    }
+
+    /// `p` at sample `k` (`t = k h`, taken exactly) as a sum of two numbers,
+    /// to about twice the working precision.
+    fn at_sample(&self, k: usize, h: f64) -> (f64, f64) {
+        let (k, time) = (k as f64, self.time);
+        // t = k h and tau = t / T, each as a rounded value and its remainder
+        let t = k * h;
+        let t_low = k.mul_add(h, -t);
+        let tau = t / time;
+        let tau_low = ((-tau).mul_add(time, t) + t_low) / time;
+        if tau >= 1.0 {
+            return (1.0, 0.0);
+        }
+        if tau <= 0.5 {
+            return self.at_two_words(tau, tau_low);
+        }
+        // the second half mirrored, as in `at` (1 - tau is exact there)
+        let (value, low) = self.at_two_words(1.0 - tau, -tau_low);
+        let (mirrored, rounding) = two_sum(1.0, -value);
+        (mirrored, rounding - low)
+    }
+
+    /// `p(x + x_low)` (`x_low` a remainder far below `x`) as a sum of two
+    /// numbers: compensated Horner's value and error term, and the remainder's
+    /// share `p'(x) x_low`.
+    fn at_two_words(&self, x: f64, x_low: f64) -> (f64, f64) {
+        let (value, error) = compensated_horner_parts(self.coefficients.iter().copied(), x);
+        let slope = self.coefficients.iter().enumerate().skip(1).rev().fold(0.0, |acc, (power, c)| acc * x + c * power as f64);
+        (value, error + slope * x_low)
     }
 }
 
@@ -75,6 +112,13 @@ impl Motion for PolynomialStep {
     fn switch_times(&self) -> Vec<f64> {
         Vec::new()
     }
+
+    /// To the rounding of the move: both ends' `p` to about twice the working
+    /// precision, then subtracted.
+    fn sample_move(&self, k: usize, h: f64) -> f64 {
+        let ((from, from_low), (to, to_low)) = (self.at_sample(k, h), self.at_sample(k + 1, h));
+        self.distance * ((to - from) + (to_low - from_low))
+    }
 }
 
 /// `sum_i c_i x^i` (coefficients lowest power first) by compensated Horner
@@ -85,6 +129,13 @@ impl Motion for PolynomialStep {
 /// which holds the reference's fourth difference, showed them as chatter at
 /// 0.125 ms.
 fn compensated_horner(coefficients: impl DoubleEndedIterator<Item = f64>, x: f64) -> f64 {
+    let (value, error) = compensated_horner_parts(coefficients, x);
+    value + error
+}
+
+/// [`compensated_horner`] before its last rounding: Horner's value and the
+/// sum of its rounding errors (together to about twice the working precision).
+fn compensated_horner_parts(coefficients: impl DoubleEndedIterator<Item = f64>, x: f64) -> (f64, f64) {
     let (mut value, mut error) = (0.0, 0.0);
     for coefficient in coefficients.rev() {
         // value * x + coefficient, and the rounding errors of both operations
@@ -94,7 +145,7 @@ fn compensated_horner(coefficients: impl DoubleEndedIterator<Item = f64>, x: f64
         error = error * x + (product_error + sum_error);
         value = sum;
     }
-    value + error
+    (value, error)
 }
 
 /// A motion `s(t)` from rest to rest whose fourth derivative (snap) is
@@ -247,11 +298,49 @@ mod tests {
         }
     }
 
-    /// `p(j / 128)` of a unit step exactly: the integer `sum_i c_i j^i 2^(7 (13 - i))`
-    /// over `2^91` (the degree-13 step's coefficients are integers), rounded once.
+    /// `p(j / 128)` of a unit step times `2^91`, exactly: the integer `sum_i c_i
+    /// j^i 2^(7 (13 - i))` (the degree-13 step's coefficients are integers).
+    fn scaled_at_dyadic(step: &PolynomialStep, j: i128) -> i128 {
+        step.coefficients.iter().enumerate().map(|(i, c)| (*c as i128) * j.pow(i as u32) * (1i128 << (7 * (13 - i)))).sum()
+    }
+
+    /// `p(j / 128)` of a unit step exactly, rounded once.
     fn exact_at_dyadic(step: &PolynomialStep, j: i128) -> f64 {
-        let scaled: i128 = step.coefficients.iter().enumerate().map(|(i, c)| (*c as i128) * j.pow(i as u32) * (1i128 << (7 * (13 - i)))).sum();
-        scaled as f64 / 2f64.powi(91)
+        scaled_at_dyadic(step, j) as f64 / 2f64.powi(91)
+    }
+
+    #[test]
+    fn polynomial_step_moves_are_exact_at_dyadic_samples() {
+        // the move from j / 128 to (j + 1) / 128 to one unit in the last place
+        // of the move; the difference of the two rounded values misses by up
+        // to a unit of the position (of 1 in the second half)
+        let step = PolynomialStep::new(1.0, 1.0, 6);
+        let h = 1.0 / 128.0;
+        for j in 0..128 {
+            let exact = (scaled_at_dyadic(&step, j + 1) - scaled_at_dyadic(&step, j)) as f64 / 2f64.powi(91);
+            let accurate = step.sample_move(j as usize, h);
+            assert!((accurate - exact).abs() <= f64::EPSILON * exact.abs(), "j = {j}: {accurate:e} against {exact:e}");
+        }
+    }
+
+    #[test]
+    fn polynomial_step_moves_match_their_taylor_series() {
+        // at h = 1e-5 the series' first left-out term, h^5 s^(5) / 120, is
+        // far below 1e-14 of the move from t = 0.05 to 0.75 s; there the
+        // difference of two rounded positions up to 2 pi is off by up to 1.0e-8
+        // of it (where the move is smallest), the move by 4.8e-15 (measured)
+        let step = PolynomialStep::new(2.0 * std::f64::consts::PI, 0.8, 6);
+        let h = 1e-5;
+        let (mut worst, mut worst_difference) = (0.0_f64, 0.0_f64);
+        for k in (5_000..75_000).step_by(997) {
+            let s = step.at(k as f64 * h);
+            let series = h * s[1] + h * h / 2.0 * s[2] + h.powi(3) / 6.0 * s[3] + h.powi(4) / 24.0 * s[4];
+            let difference = step.at((k + 1) as f64 * h)[0] - s[0];
+            worst = worst.max((step.sample_move(k, h) - series).abs() / series.abs());
+            worst_difference = worst_difference.max((difference - series).abs() / series.abs());
+        }
+        println!("moves off their series by {worst:.1e} of themselves, differences of positions by {worst_difference:.1e}");
+        assert!(worst < 1e-14 && worst_difference > 1e-13, "{worst:e}, {worst_difference:e}");
     }
 
     #[test]

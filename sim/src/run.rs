@@ -15,14 +15,15 @@ pub fn sample_outputs<const M: usize>(path: &CirclePath, map: &OutputMap<M>, h: 
     (0..=samples).map(|k| map.outputs(&path.at(k as f64 * h)[0], false)).collect()
 }
 
-/// [`sample_outputs`] relative to the path's centre (orientation outputs as
-/// they are): what a feedforward that must be smooth at small sample times
-/// should be given. Only the moves between samples enter the feedforward
-/// after its initial state, and these then carry the rounding of the circle,
-/// not of the tool's distance from the base (1e-16 of 2 m, which at 0.125 ms
-/// shows in the torque).
-pub fn sample_offsets<const M: usize>(path: &CirclePath, map: &OutputMap<M>, h: f64, samples: usize) -> Vec<SVector<f64, M>> {
-    (0..=samples).map(|k| map.outputs(&path.from_centre(k as f64 * h)[0], false)).collect()
+/// The references' moves from each sample to the next, `k = 0..n`
+/// (orientation outputs do not move): what a feedforward that must be smooth
+/// at small sample times should be given ([`flexdae_solver::Feedforward::step_by`]).
+/// The torque holds the reference's fourth difference; positions carry the
+/// rounding of the tool's distance from the base, and even relative to the
+/// circle's centre, the rounding of the path angle and of the radius, which at
+/// 0.125 ms and BDF 4 is a ripple of 0.6 % of the peak torque.
+pub fn sample_moves<const M: usize>(path: &CirclePath, map: &OutputMap<M>, h: f64, samples: usize) -> Vec<SVector<f64, M>> {
+    (0..samples).map(|k| map.outputs(&path.sample_move(k, h), true)).collect()
 }
 
 /// What a feedforward gives the motor controllers, one entry per sample.

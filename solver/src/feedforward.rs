@@ -214,9 +214,11 @@ pub struct Feedforward<R, const N: usize, const M: usize> {
 /// itself is known only to the rounding of a tool position 2 m out: made up
 /// whole each step, it would bring that rounding back into the torque; left
 /// alone, it would drift by what the kept Newton matrix leaves of each step
-/// (some 1e-17). A sixty-fourth keeps it bounded and the rounding it adds to
-/// a move below that of a reference given relative to a path's centre.
-pub const MISS_FEEDBACK: f64 = 1.0 / 64.0;
+/// (some 1e-17). A 4096th keeps it bounded and the rounding it adds to a
+/// move far below the move's own: on the paper's circle at 0.125 ms given
+/// as moves, a 64th left the torque's second differences at 8.4e-4 of its
+/// peak at BDF 4 and 1.1e-2 at BDF 6, a 4096th 3.4e-5 and 3.7e-4.
+pub const MISS_FEEDBACK: f64 = 1.0 / 4096.0;
 
 /// Why a solver could not be constructed.
 #[derive(Debug, Clone, PartialEq)]
