@@ -58,6 +58,15 @@ pub struct PreviewSample<const N: usize, const M: usize> {
     pub iterations: usize,
 }
 
+/// The time the drive error is averaged over (each step takes `h /` this of
+/// the new one, all of it from 0.5 ms up). It is a difference of nearly equal
+/// terms, and the preview sums it over the samples ahead, some `1 / (rate h)`
+/// times: at 0.125 ms taken whole, its rounding left the torque's second
+/// differences at 1.6e-3 of the peak on spatial3r's 20 mm move given as moves,
+/// averaged 2.0e-4, and the preview's distance from the offline solution
+/// does not change at 0.5 ms.
+const DRIVE_ERROR_TIME: f64 = 0.5e-3;
+
 /// Drop the oldest entry of a window and append `value`.
 fn push<T: Copy>(window: &mut [T], value: T) {
     window.rotate_left(1);
@@ -119,6 +128,9 @@ pub struct Preview<R, const N: usize, const M: usize> {
     v_m: Vec<SVector<f64, M>>,
     /// Reference deviations `dz` of samples `n - 2k .. n + P`, oldest first.
     dz: Vec<SVector<f64, M>>,
+    /// The reference's moves into samples `n .. n + P`, oldest first: the
+    /// tool's moves the steps meet, as given ([`Preview::step_by`]).
+    reference_moves: Vec<SVector<f64, M>>,
     /// `b` of samples `n + 1 .. n + P`, oldest first (`n_u` each).
     b: Vec<Vec<f64>>,
     scratch: Vec<f64>,
@@ -173,6 +185,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             q_m: vec![x0.q_m; order + 1],
             v_m: vec![SVector::zeros(); order + 1],
             dz: vec![SVector::zeros(); depth + preview + 1],
+            reference_moves: vec![SVector::zeros(); preview + 1],
             b: vec![vec![0.0; rest.unstable()]; preview],
             scratch: vec![0.0; rest.unstable()],
             t: t0,
@@ -192,17 +205,36 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// Take the reference `P` samples after the next one, `z_ahead =
     /// Z(t + (P + 1) h)`, and solve the next sample `t + h`.
     pub fn step(&mut self, z_ahead: &SVector<f64, M>) -> Result<PreviewSample<N, M>, StepError> {
-        let t = self.t + self.h;
         if !z_ahead.iter().all(|v| v.is_finite()) {
-            return Err(StepError::NotFinite { t, what: "reference" });
+            return Err(StepError::NotFinite { t: self.t + self.h, what: "reference" });
         }
         let dz_ahead = self.roles.wrapped(z_ahead - self.z_rest);
-        self.drive_of(&dz_ahead);
+        let newest = self.dz[self.dz.len() - 1];
+        self.advance(&dz_ahead, &self.roles.wrapped(dz_ahead - newest))
+    }
+
+    /// [`Preview::step`] for a reference that moves by `move_ahead` into the
+    /// sample `P` after the next one: for a path whose moves are known to
+    /// better than the rounding of its positions (the torque holds their
+    /// fourth difference, as in [`flexdae_solver::Feedforward::step_by`]).
+    pub fn step_by(&mut self, move_ahead: &SVector<f64, M>) -> Result<PreviewSample<N, M>, StepError> {
+        if !move_ahead.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NotFinite { t: self.t + self.h, what: "reference" });
+        }
+        let newest = self.dz[self.dz.len() - 1];
+        self.advance(&self.roles.wrapped(newest + move_ahead), move_ahead)
+    }
+
+    /// Solve the next sample, the reference deviating by `dz_ahead` from
+    /// rest `P` samples after it, a move of `move_ahead` into that sample.
+    fn advance(&mut self, dz_ahead: &SVector<f64, M>, move_ahead: &SVector<f64, M>) -> Result<PreviewSample<N, M>, StepError> {
+        let t = self.t + self.h;
+        self.drive_of(dz_ahead);
         let (target, xi) = self.unstable_target();
         let depth = self.beta.len() - 1;
-        let dz_next = if self.preview == 0 { dz_ahead } else { self.dz[depth + 1] };
+        let (dz_next, move_next) = if self.preview == 0 { (*dz_ahead, *move_ahead) } else { (self.dz[depth + 1], self.reference_moves[1]) };
         let z_next = self.z_rest + dz_next;
-        let tool_move = self.roles.wrapped(dz_next - self.dz[depth]) - self.miss * flexdae_solver::MISS_FEEDBACK;
+        let tool_move = move_next - self.miss * flexdae_solver::MISS_FEEDBACK;
         let solved = self.positions(&z_next, &tool_move, &target, t)?;
         let (x, u) = self.motors(&solved, &z_next, t)?;
         // commit: every window moves on by one sample
@@ -214,7 +246,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         self.miss = solved.output_error - self.start_offset;
         push(&mut self.q_m, x.q_m);
         push(&mut self.v_m, x.v_m);
-        push(&mut self.dz, dz_ahead);
+        push(&mut self.dz, *dz_ahead);
+        push(&mut self.reference_moves, *move_ahead);
         self.learn_drive_error(&xi, &solved.elastic);
         if !self.b.is_empty() {
             self.b.rotate_left(1);
@@ -226,20 +259,22 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     }
 
     /// After a step that imposed `xi`: the drive the dynamics really had, `xi
-    /// - gap - Lambda xi_prev`, against the linear `b` of that sample.
+    /// - gap - Lambda xi_prev`, against the linear `b` of that sample,
+    /// averaged over [`DRIVE_ERROR_TIME`].
     fn learn_drive_error(&mut self, xi: &[f64; N], elastic: &[f64; N]) {
         let n_u = self.xi.len();
         if n_u == 0 || self.b.is_empty() {
             return;
         }
+        let share = (self.h / DRIVE_ERROR_TIME).min(1.0);
         let mut gap = [0.0; N];
         accumulate(&mut gap[..n_u], &self.coupling.correction, &elastic[..N - M]);
         let mut carried = [0.0; N];
         accumulate(&mut carried[..n_u], &self.coupling.lambda, &self.xi);
         for r in 0..n_u {
-            self.drive_error[r] = xi[r] - gap[r] - carried[r] - self.b[0][r];
-            self.xi[r] = xi[r];
+            self.drive_error[r] += share * (xi[r] - gap[r] - carried[r] - self.b[0][r] - self.drive_error[r]);
         }
+        self.xi.copy_from_slice(&xi[..n_u]);
     }
 
     /// `b` of the newest reference sample, into the scratch buffer.

@@ -98,9 +98,12 @@ fn a_failed_preview_step_changes_nothing() {
 
 /// The preview torque is smooth at a controller's sample times: it solves
 /// in the arm's moves with the output constraint as the tool's move, like
-/// the causal step. Second differences over the peak on the 20 mm move at
-/// BDF 2, measured: 2.6e-4 at 0.5 ms, 2.0e-4 at 0.25 ms (1.3e-2 with
-/// absolute positions), 3.0e-3 at 0.125 ms (0.24).
+/// the causal step, and averages its drive error over 0.5 ms. Second
+/// differences over the peak on the 20 mm move at BDF 2, measured: from
+/// positions 2.6e-4, 1.4e-4 and 9.1e-4 at 0.5, 0.25 and 0.125 ms (1.3e-2 at
+/// 0.25 ms with absolute positions in the step; 1.4e-3 at 0.125 ms with the
+/// drive error taken whole); at 0.125 ms from the moves
+/// ([`Preview::step_by`]), which carry no positions' rounding, 2.0e-4.
 #[test]
 fn the_preview_torque_is_smooth() {
     use flexdae_inversion::run_preview;
@@ -108,12 +111,26 @@ fn the_preview_torque_is_smooth() {
     let robot = Spatial3r::nominal();
     let guess = guess();
     let at = twenty_mm_move(&robot, &guess);
-    for h in [0.0005, 0.00025] {
+    let roughness = |u: &[SVector<f64, 3>]| {
+        let peak = u.iter().map(|u| u.amax()).fold(0.0, f64::max);
+        u.windows(3).map(|w| (w[0] - w[1] * 2.0 + w[2]).amax()).fold(0.0, f64::max) / peak
+    };
+    for h in [0.0005, 0.00025, 0.000125] {
         let z: Vec<SVector<f64, 3>> = (0..=((0.3 / h) as usize)).map(|k| at(k as f64 * h)).collect();
         let x0 = initial_state_at_rest(&robot, &z[0], &guess).unwrap();
-        let u = run_preview(&robot, h, 2, &z, &x0, None).unwrap().u;
-        let peak = u.iter().map(|u| u.amax()).fold(0.0, f64::max);
-        let rough = u.windows(3).map(|w| (w[0] - w[1] * 2.0 + w[2]).amax()).fold(0.0, f64::max) / peak;
+        let rough = roughness(&run_preview(&robot, h, 2, &z, &x0, None).unwrap().u);
+        println!("h = {h}, from positions: second differences {rough:.3e} of the peak");
         assert!(rough < 1e-3, "h = {h}: second differences {rough:.3e} of the peak");
     }
+    let h = 0.000125;
+    let step = PolynomialStep::new(0.02, 0.2, 6);
+    let z0 = at(0.0);
+    let x0 = initial_state_at_rest(&robot, &z0, &guess).unwrap();
+    let p = Preview::new(robot.clone(), h, 2, x0, z0, 0.0, None).unwrap().preview();
+    let mut solver = Preview::new(robot.clone(), h, 2, x0, z0, -(p as f64) * h, Some(p)).unwrap();
+    let u: Vec<SVector<f64, 3>> =
+        (1..=((0.3 / h) as usize) + 2 * p).map(|k| solver.step_by(&(Vector3::new(0.0, 1.0, 0.5) * step.sample_move(k - 1, h))).unwrap().u).collect();
+    let rough = roughness(&u);
+    println!("h = {h}, from moves: second differences {rough:.3e} of the peak");
+    assert!(rough < 1e-3, "h = {h}: second differences {rough:.3e} of the peak");
 }

@@ -13,7 +13,7 @@ use crate::pid::PidGains;
 use crate::plant::Accuracy;
 use crate::profile::{PolynomialStep, SnapProfile};
 use crate::run::{LoopSetup, Outcome, References, closed_loop, sample_outputs};
-use flexdae_inversion::{NoncausalOptions, Preview, order_grows_modes, solve_noncausal};
+use flexdae_inversion::{NoncausalOptions, order_grows_modes, run_preview, solve_noncausal};
 use flexdae_model::{Model, State};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
 use nalgebra::SVector;
@@ -237,17 +237,8 @@ fn preview<R: Model<N, M>, const N: usize, const M: usize>(
     z: &[SVector<f64, M>],
     x0: &State<N, M>,
 ) -> Result<Feedforward<M>, SimError> {
-    let probe = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], 0.0, None).map_err(SimError::solver)?;
-    let p = probe.preview();
-    let start = 0.0 - p as f64 * e.h;
-    let mut solver = Preview::new(robot.clone(), e.h, e.order, *x0, z[0], start, None).map_err(SimError::solver)?;
-    let (mut u, mut states) = (vec![robot.motor_torque(x0, &SVector::zeros())], vec![*x0]);
-    for k in 1..z.len() + p {
-        let sample = solver.step(&z[k.min(z.len() - 1)]).map_err(SimError::solver)?;
-        u.push(sample.u);
-        states.push(sample.state);
-    }
-    Ok(Feedforward { references: references(robot, e.h, u, &states), start })
+    let run = run_preview(robot, e.h, e.order, z, x0, None).map_err(SimError::solver)?;
+    Ok(Feedforward { references: references(robot, e.h, run.u, &run.states), start: run.t[0] })
 }
 
 fn causal<R: Model<N, M>, const N: usize, const M: usize>(
