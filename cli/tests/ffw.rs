@@ -196,6 +196,11 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
     assert!(preview.status.success(), "{}", String::from_utf8_lossy(&preview.stderr));
     let message = String::from_utf8_lossy(&preview.stdout);
     assert!(message.contains("from t = -0.0200 s (preview 40 samples") && message.contains("step time median"), "{message}");
+    // so short a look-ahead misses the path, and the preview says so
+    assert!(
+        message.contains("unbalanced elastic forces would deflect the tool statically by up to 0.4") && message.contains("warning: the preview may miss"),
+        "{message}"
+    );
     let rows = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().count() - 1;
     assert_eq!(rows, 401 + 2 * 40, "{message}");
     // a window too large to build is refused before anything is allocated

@@ -34,21 +34,23 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
     let offline = solve_noncausal(&robot, H, 4, &z, &guess, &NoncausalOptions { post_actuation: Some(0.0), ..Default::default() }).unwrap();
     let t0 = offline.t[0];
     let scale = offline.u.iter().map(|u| (u - offline.u[0]).amax()).fold(0.0, f64::max);
-    let (mut errors, mut tracking) = (Vec::new(), Vec::new());
+    let (mut errors, mut tracking, mut deflections) = (Vec::new(), Vec::new(), Vec::new());
     for preview in [Some(5), Some(10), Some(20), Some(40), None] {
         let mut solver = Preview::new(robot.clone(), H, 4, offline.states[0], start, t0, preview).unwrap();
         let p = solver.preview();
-        let (mut worst, mut u, mut states) = (0.0_f64, vec![offline.u[0]], vec![offline.states[0]]);
+        let (mut worst, mut u, mut states, mut deflection) = (0.0_f64, vec![offline.u[0]], vec![offline.states[0]], 0.0_f64);
         for k in 1..offline.t.len() {
             let sample = solver.step(&at(t0 + (k + p) as f64 * H)).unwrap();
             assert!((sample.t - offline.t[k]).abs() < 1e-9);
             worst = worst.max((sample.u - offline.u[k]).amax());
+            deflection = deflection.max(sample.unbalanced_deflection.unwrap().amax());
             u.push(sample.u);
             states.push(sample.state);
         }
         let path = closed_loop_errors(&robot, H, t0, &u, &states, &at).amax();
         println!(
-            "preview {p} samples ({:.1} ms): |u - u_offline| {:.3e} of {:.3e} N m, closed-loop path error {:.3e} m",
+            "preview {p} samples ({:.1} ms): |u - u_offline| {:.3e} of {:.3e} N m, closed-loop path error {:.3e} m, \
+             unbalanced static deflection {deflection:.3e} m",
             p as f64 * H * 1e3,
             worst,
             scale,
@@ -56,6 +58,7 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
         );
         errors.push(worst / scale);
         tracking.push(path);
+        deflections.push(deflection);
     }
     // measured: 0.46, 0.36, 0.17, 0.049, 0.023 of the torque swing, path
     // errors 7.8 mm down to 0.068 mm; what remains is the linearisation of the
@@ -64,6 +67,10 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
     assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
     assert!(errors[errors.len() - 1] < 0.05, "{errors:?}");
     assert!(tracking.windows(2).all(|w| w[1] < w[0]) && tracking[tracking.len() - 1] < 1e-4, "{tracking:?}");
+    // the preview's own check, its unbalanced elastic forces' static
+    // deflection of the tool, against the closed loop: measured 0.89 to 1.5
+    // times apart over the two decades of path error
+    assert!(tracking.iter().zip(&deflections).all(|(path, deflection)| (0.5..3.0).contains(&(path / deflection))), "{tracking:?} {deflections:?}");
 }
 
 /// A failed preview step (a reference that is not finite, or out of reach)

@@ -185,7 +185,10 @@ impl RobotVisitor for Feedforward {
                     PreviewRunError::Step { partial, error } => flexdae::ffw::preview_failure(&robot, &x0, (&z, self.h), partial, error),
                     PreviewRunError::Setup(_) => e.to_string(),
                 })?;
-                Ok(trajectory(&run.t, &run.u, &run.states))
+                let mut arrays = trajectory(&run.t, &run.u, &run.states);
+                let (data, shape) = stacked(run.unbalanced_deflection.iter().map(|d| d.unwrap_or(SVector::repeat(f64::NAN))));
+                arrays.push(("unbalanced_deflection", data, shape));
+                Ok(arrays)
             }
             (None, None) => {
                 if let Some(why) = flexdae::ffw::not_minimum_phase(&robot, &x0) {
@@ -330,7 +333,8 @@ impl Robot {
     /// from rest at its first row: causal (BDF `order`, default 1), stable
     /// inversion over the whole path with `noncausal`, or the controller's
     /// preview solver with `preview` (look-ahead `preview_time`, s; default
-    /// from the unstable zeros); these two default to BDF 4, or 2 where 4
+    /// from the unstable zeros; also `unbalanced_deflection`, its own check:
+    /// `PreviewSample::unbalanced_deflection`); these two default to BDF 4, or 2 where 4
     /// would make a decaying internal mode grow or miss an unstable zero. A
     /// reference that jumps or kinks is refused unless `allow_rough`.
     #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None, preview = false, preview_time = None, allow_rough = false))]
