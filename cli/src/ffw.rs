@@ -33,11 +33,23 @@ fn solution_csv<const N: usize, const M: usize>(t: &[f64], u: &[SVector<f64, M>]
     s
 }
 
-/// Write the output CSV (the error names the file), and say where the
-/// feedforward exceeds the spec's motor limits.
+/// Write the output CSV (the error names the file), and give the peak
+/// torque and where the feedforward exceeds the spec's motor limits.
 fn write_solution<const N: usize, const M: usize>(request: &Request<'_>, t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> Result<String, String> {
     std::fs::write(request.out, solution_csv(t, u, states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
-    Ok(limit_warnings(&request.limits, t, u, states))
+    Ok(peak_torque(t, u) + &limit_warnings(&request.limits, t, u, states))
+}
+
+/// The largest torque of any motor, which one and when: a path that passes
+/// near a singular decoupling can ask for a torque no motor has (1.35e6 N m
+/// on one of industrial6's random circles, whose tool still met the path).
+fn peak_torque<const M: usize>(t: &[f64], u: &[SVector<f64, M>]) -> String {
+    let peak =
+        u.iter().enumerate().flat_map(|(k, u)| u.iter().enumerate().map(move |(j, v)| (v.abs(), j, k))).fold((0.0, 0, 0), |a, b| if b.0 > a.0 { b } else { a });
+    match peak {
+        (value, j, k) if value > 0.0 => format!("; peak torque {value:.4e} N m (motor {}, t = {:.4} s)", j + 1, t[k]),
+        _ => String::new(),
+    }
 }
 
 /// One warning line per motor and limit exceeded: how many samples, from

@@ -286,6 +286,11 @@ fn exceeded_motor_limits_are_reported() {
     assert_eq!(message.matches("warning:").count(), 1, "{message}");
     assert!(message.contains("warning: motor 2 speed exceeds its limit of 0.5 rad/s at "), "{message}");
     assert!(message.contains("(worst 6.5421e-1 rad/s at t = 0.086000 s)"), "{message}");
+    // the peak torque, against the CSV's largest entry
+    let rows: Vec<Vec<f64>> =
+        std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let largest = rows.iter().flat_map(|r| r[1..3].iter().map(|v| v.abs())).fold(0.0, f64::max);
+    assert!(message.contains(&format!("; peak torque {largest:.4e} N m (motor 2, t = ")), "{message}");
 }
 
 /// `--parameters P.json` gives the feedforward of the spec with those values
