@@ -40,9 +40,9 @@ fn write_solution<const N: usize, const M: usize>(request: &Request<'_>, t: &[f6
     Ok(peak_torque(t, u) + &limit_warnings(&request.limits, t, u, states))
 }
 
-/// The largest torque of any motor, which one and when: a path that passes
-/// near a singular decoupling can ask for a torque no motor has (1.35e6 N m
-/// on one of industrial6's random circles, whose tool still met the path).
+/// The largest torque of any motor, which one and when: exact tracking can
+/// ask for a torque no motor has (1.35e6 N m on one of industrial6's random
+/// circles, ringing at a lightly damped zero pair, while the tool met the path).
 fn peak_torque<const M: usize>(t: &[f64], u: &[SVector<f64, M>]) -> String {
     let peak =
         u.iter().enumerate().flat_map(|(k, u)| u.iter().enumerate().map(move |(j, v)| (v.abs(), j, k))).fold((0.0, 0, 0), |a, b| if b.0 > a.0 { b } else { a });
