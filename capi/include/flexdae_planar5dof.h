@@ -78,6 +78,11 @@ typedef enum FlexdaeStatus {
    * outputs do not decouple.
    */
   FLEXDAE_NO_STABLE_INVERSION = 9,
+  /**
+   * What was asked is not known for this robot: the preview solver's
+   * deflection check where the arm's stiffness at rest is singular.
+   */
+  FLEXDAE_NOT_AVAILABLE = 10,
 } FlexdaeStatus;
 
 /**
@@ -172,6 +177,17 @@ enum FlexdaeStatus flexdae_planar5dof_preview_create(const double *parameters,
  */
 enum FlexdaeStatus flexdae_planar5dof_preview_samples(const struct FlexdaePlanar5dofPreview *handle,
                                                       size_t *samples);
+
+/**
+ * The solver's own check of the last solved sample into `deflection`
+ * (M values, m or rad): the tool's static deflection under the elastic
+ * forces the step left unbalanced, where it imposes the unstable
+ * coordinates from the start's linearisation (the closed-loop path
+ * error was one to four times its largest). FLEXDAE_NOT_AVAILABLE
+ * where the arm's stiffness at rest is singular.
+ */
+enum FlexdaeStatus flexdae_planar5dof_preview_deflection(const struct FlexdaePlanar5dofPreview *handle,
+                                                         double *deflection);
 
 /**
  * Solve the next sample from the reference P samples after it, `z_ahead` (M values; the controller sees a fixed delay of P samples): torque into `u`, motor position and speed references into `q_m`, `v_m` (M values each, NULL to skip). No allocation; on failure nothing changes.

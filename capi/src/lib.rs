@@ -297,6 +297,29 @@ pub unsafe fn preview_samples<R: Model<N, M>, const N: usize, const M: usize>(ha
     })
 }
 
+/// The preview solver's own check of its last solved sample into
+/// `deflection` (`M` values, m or rad): the tool's static deflection under the
+/// elastic forces the step left unbalanced
+/// ([`flexdae_inversion::preview::PreviewSample::unbalanced_deflection`]).
+/// `FLEXDAE_NOT_AVAILABLE` where the arm's stiffness at rest is singular.
+///
+/// # Safety
+/// `handle` is NULL or from [`preview_create`]; `deflection` is NULL or has
+/// room for `M` values.
+pub unsafe fn preview_deflection<R: Model<N, M>, const N: usize, const M: usize>(handle: *const PreviewHandle<R, N, M>, deflection: *mut f64) -> FlexdaeStatus {
+    guarded(|| {
+        // SAFETY: the caller's contract
+        let Some(handle) = (unsafe { handle.as_ref() }) else { return FLEXDAE_NULL_ARGUMENT };
+        if deflection.is_null() {
+            return FLEXDAE_NULL_ARGUMENT;
+        }
+        let Some(values) = handle.solver.unbalanced_deflection() else { return FLEXDAE_NOT_AVAILABLE };
+        // SAFETY: checked non-NULL above, room for M values by the caller's contract
+        unsafe { write(deflection, &values) };
+        FLEXDAE_OK
+    })
+}
+
 /// Solve the next sample for the reference `z` (`M` values; for the preview
 /// solver the reference its preview after that sample): the feedforward
 /// torque into `u`, the motor position and speed references into `q_m` and

@@ -36,4 +36,7 @@ pub enum FlexdaeStatus {
     /// one that does not), or the
     /// outputs do not decouple.
     FLEXDAE_NO_STABLE_INVERSION = 9,
+    /// What was asked is not known for this robot: the preview solver's
+    /// deflection check where the arm's stiffness at rest is singular.
+    FLEXDAE_NOT_AVAILABLE = 10,
 }

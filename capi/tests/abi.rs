@@ -107,7 +107,7 @@ fn a_robot_that_is_not_minimum_phase_gets_no_causal_feedforward() {
 
 #[test]
 fn the_preview_solver_of_a_non_minimum_phase_robot_steps_as_the_rust_one() {
-    use flexdae_capi::{Preview, PreviewHandle, preview_create, preview_samples};
+    use flexdae_capi::{Preview, PreviewHandle, preview_create, preview_deflection, preview_samples};
     use flexdae_spatial3r::Spatial3r;
     type Ahead = Preview<Spatial3r, 8, 3>;
     let guess = [0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.0];
@@ -128,7 +128,13 @@ fn the_preview_solver_of_a_non_minimum_phase_robot_steps_as_the_rust_one() {
     let mut rust = Preview::new(robot, 0.0005, 4, x0, z0, 0.0, None).unwrap();
     assert_eq!(samples, rust.preview());
     assert!(samples > 0, "spatial3r has unstable zeros: it needs a preview");
-    let (mut u, mut t, mut q_a) = ([0.0; 3], 0.0, [0.0; 8]);
+    let (mut u, mut t, mut q_a, mut deflection) = ([0.0; 3], 0.0, [0.0; 8], [f64::NAN; 3]);
+    // SAFETY: the handle is live, the array has M values
+    unsafe {
+        assert_eq!(preview_deflection::<Spatial3r, 8, 3>(handle, null_mut()), FLEXDAE_NULL_ARGUMENT);
+        assert_eq!(preview_deflection::<Spatial3r, 8, 3>(handle, deflection.as_mut_ptr()), FLEXDAE_OK);
+    }
+    assert_eq!(deflection, [0.0; 3], "at rest nothing is unbalanced");
     for k in 1..=200 {
         // a 2 mm move of the tool in x, known `samples` ahead
         let s = (k as f64 / 150.0).min(1.0);
@@ -138,8 +144,10 @@ fn the_preview_solver_of_a_non_minimum_phase_robot_steps_as_the_rust_one() {
         unsafe {
             assert_eq!(step::<Ahead, 8, 3>(handle, z.as_ptr(), u.as_mut_ptr(), null_mut(), null_mut()), FLEXDAE_OK);
             assert_eq!(state::<Ahead, 8, 3>(handle, &mut t, q_a.as_mut_ptr(), null_mut(), null_mut(), null_mut()), FLEXDAE_OK);
+            assert_eq!(preview_deflection::<Spatial3r, 8, 3>(handle, deflection.as_mut_ptr()), FLEXDAE_OK);
         }
         assert_eq!(u.map(f64::to_bits), [0, 1, 2].map(|i| expected.u[i].to_bits()), "sample {k}");
+        assert_eq!(Some(nalgebra::SVector::from(deflection)), expected.unbalanced_deflection, "sample {k}");
         assert_eq!((t, q_a.to_vec()), (expected.t, expected.state.q_a.as_slice().to_vec()));
     }
     // SAFETY: the handle is live and not used after

@@ -116,6 +116,8 @@ pub struct Preview<R, const N: usize, const M: usize> {
     /// `N - M` columns): [`PreviewSample::unbalanced_deflection`]; `None`
     /// where the arm's stiffness at rest is singular.
     unbalance_gain: Option<SMatrix<f64, M, N>>,
+    /// [`PreviewSample::unbalanced_deflection`] of the last solved sample.
+    last_deflection: Option<SVector<f64, M>>,
     /// The constant matrices from the rest linearisation.
     coupling: UnstableCoupling,
     /// `xi` of the last solved sample.
@@ -188,6 +190,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             z_rest: z0,
             scales,
             motor_slopes,
+            last_deflection: unbalance_gain.map(|_| SVector::zeros()),
             unbalance_gain,
             coupling: linear,
             xi: vec![0.0; rest.unstable()],
@@ -215,6 +218,12 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// Time of the last solved sample.
     pub fn time(&self) -> f64 {
         self.t
+    }
+
+    /// The last solved sample's [`PreviewSample::unbalanced_deflection`]
+    /// (zero at the start, at rest).
+    pub fn unbalanced_deflection(&self) -> Option<SVector<f64, M>> {
+        self.last_deflection
     }
 
     /// Take the reference `P` samples after the next one, `z_ahead =
@@ -270,8 +279,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             self.b[last].copy_from_slice(&self.scratch);
         }
         self.t = t;
-        let unbalanced_deflection = self.unbalance_gain.map(|gain| gain * SVector::<f64, N>::from_column_slice(&solved.elastic));
-        Ok(PreviewSample { t, u, state: x, iterations: solved.iterations, unbalanced_deflection })
+        self.last_deflection = self.unbalance_gain.map(|gain| gain * SVector::<f64, N>::from_column_slice(&solved.elastic));
+        Ok(PreviewSample { t, u, state: x, iterations: solved.iterations, unbalanced_deflection: self.last_deflection })
     }
 
     /// After a step that imposed `xi`: the drive the dynamics really had, `xi
@@ -665,7 +674,7 @@ pub fn run_preview<R: Model<N, M>, const N: usize, const M: usize>(
         u: vec![robot.motor_torque(x0, &SVector::zeros())],
         states: vec![*x0],
         step_seconds: Vec::with_capacity(steps),
-        unbalanced_deflection: vec![solver.unbalance_gain.map(|_| SVector::zeros())],
+        unbalanced_deflection: vec![solver.unbalanced_deflection()],
     };
     for k in 1..=steps {
         let ahead = z[k.min(z.len() - 1)];

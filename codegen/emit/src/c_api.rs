@@ -201,7 +201,7 @@ fn causal_functions(names: &Names) -> TokenStream {
 fn preview_functions(names: &Names) -> TokenStream {
     let Names { robot, n, m, .. } = names;
     let handle = format_ident!("Flexdae{}Preview", names.entry.type_name);
-    let (create, samples) = (names.function("preview_create"), names.function("preview_samples"));
+    let (create, samples, deflection) = (names.function("preview_create"), names.function("preview_samples"), names.function("preview_deflection"));
     let solver = Solver {
         prefix: "preview_",
         handle: handle.clone(),
@@ -234,6 +234,17 @@ fn preview_functions(names: &Names) -> TokenStream {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn #samples(handle: *const #handle, samples: *mut usize) -> FlexdaeStatus {
             unsafe { flexdae_capi::preview_samples::<#robot, #n, #m>(handle.cast::<PreviewHandle<#robot, #n, #m>>(), samples) }
+        }
+
+        /// The solver's own check of the last solved sample into `deflection`
+        /// (M values, m or rad): the tool's static deflection under the elastic
+        /// forces the step left unbalanced, where it imposes the unstable
+        /// coordinates from the start's linearisation (the closed-loop path
+        /// error was one to four times its largest). FLEXDAE_NOT_AVAILABLE
+        /// where the arm's stiffness at rest is singular.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn #deflection(handle: *const #handle, deflection: *mut f64) -> FlexdaeStatus {
+            unsafe { flexdae_capi::preview_deflection::<#robot, #n, #m>(handle.cast::<PreviewHandle<#robot, #n, #m>>(), deflection) }
         }
 
         #stepping
