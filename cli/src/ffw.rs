@@ -41,8 +41,8 @@ fn write_solution<const N: usize, const M: usize>(request: &Request<'_>, t: &[f6
 }
 
 /// The largest torque of any motor, which one and when: exact tracking can
-/// ask for a torque no motor has (1.35e6 N m on one of industrial6's random
-/// circles, ringing at a lightly damped zero pair, while the tool met the path).
+/// ask for a torque no motor has (1.35e6 N m at BDF 2 on one of industrial6's
+/// random circles, while the tool met the path; see the README).
 fn peak_torque<const M: usize>(t: &[f64], u: &[SVector<f64, M>]) -> String {
     let peak =
         u.iter().enumerate().flat_map(|(k, u)| u.iter().enumerate().map(move |(j, v)| (v.abs(), j, k))).fold((0.0, 0, 0), |a, b| if b.0 > a.0 { b } else { a });
