@@ -133,6 +133,18 @@ enum FlexdaeStatus flexdae_planar5dof_step(struct FlexdaePlanar5dof *handle,
                                            double *v_m);
 
 /**
+ * The step for the reference's move `dz` into that sample (M values)
+ * instead of the reference itself: for a path whose moves are known
+ * to better than the rounding of its positions (the torque holds
+ * their fourth difference). Outputs and failure as the step's.
+ */
+enum FlexdaeStatus flexdae_planar5dof_step_by(struct FlexdaePlanar5dof *handle,
+                                              const double *dz,
+                                              double *u,
+                                              double *q_m,
+                                              double *v_m);
+
+/**
  * The last solved sample: its time, arm positions and speeds (N values
  * each), motor positions and speeds (M values each); NULL to skip.
  */
@@ -197,6 +209,18 @@ enum FlexdaeStatus flexdae_planar5dof_preview_step(struct FlexdaePlanar5dofPrevi
                                                    double *u,
                                                    double *q_m,
                                                    double *v_m);
+
+/**
+ * The step for the reference's move `dz` into that sample (M values)
+ * instead of the reference itself: for a path whose moves are known
+ * to better than the rounding of its positions (the torque holds
+ * their fourth difference). Outputs and failure as the step's.
+ */
+enum FlexdaeStatus flexdae_planar5dof_preview_step_by(struct FlexdaePlanar5dofPreview *handle,
+                                                      const double *dz,
+                                                      double *u,
+                                                      double *q_m,
+                                                      double *v_m);
 
 /**
  * The last solved sample: its time, arm positions and speeds (N values

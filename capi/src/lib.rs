@@ -32,23 +32,36 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 /// Bytes kept of the last error's text.
 const MESSAGE_BYTES: usize = 256;
 
+/// A solved sample's time, torque and state, or why the step failed.
+pub type StepResult<const N: usize, const M: usize> = Result<(f64, SVector<f64, M>, State<N, M>), StepError>;
+
 /// What a C handle steps once per sample.
 pub trait Stepper<const N: usize, const M: usize> {
     /// Solve the next sample from the reference `z` (the causal
     /// feedforward's next one, the preview solver's one its preview ahead):
     /// its time, torque and state; on failure nothing changes.
-    fn advance(&mut self, z: &SVector<f64, M>) -> Result<(f64, SVector<f64, M>, State<N, M>), StepError>;
+    fn advance(&mut self, z: &SVector<f64, M>) -> StepResult<N, M>;
+    /// [`Stepper::advance`] for the reference's move `dz` into that sample.
+    fn advance_by(&mut self, dz: &SVector<f64, M>) -> StepResult<N, M>;
 }
 
 impl<R: Model<N, M>, const N: usize, const M: usize> Stepper<N, M> for Feedforward<R, N, M> {
-    fn advance(&mut self, z: &SVector<f64, M>) -> Result<(f64, SVector<f64, M>, State<N, M>), StepError> {
+    fn advance(&mut self, z: &SVector<f64, M>) -> StepResult<N, M> {
         self.step(z).map(|s| (s.t, s.u, s.state))
+    }
+
+    fn advance_by(&mut self, dz: &SVector<f64, M>) -> StepResult<N, M> {
+        self.step_by(dz).map(|s| (s.t, s.u, s.state))
     }
 }
 
 impl<R: Model<N, M>, const N: usize, const M: usize> Stepper<N, M> for Preview<R, N, M> {
-    fn advance(&mut self, z: &SVector<f64, M>) -> Result<(f64, SVector<f64, M>, State<N, M>), StepError> {
+    fn advance(&mut self, z: &SVector<f64, M>) -> StepResult<N, M> {
         self.step(z).map(|s| (s.t, s.u, s.state))
+    }
+
+    fn advance_by(&mut self, dz: &SVector<f64, M>) -> StepResult<N, M> {
+        self.step_by(dz).map(|s| (s.t, s.u, s.state))
     }
 }
 
@@ -335,15 +348,47 @@ pub unsafe fn step<S: Stepper<N, M>, const N: usize, const M: usize>(
     q_m: *mut f64,
     v_m: *mut f64,
 ) -> FlexdaeStatus {
+    // SAFETY: the caller's contract
+    unsafe { step_with(handle, z_next, (u, q_m, v_m), S::advance) }
+}
+
+/// [`step`] for the reference's move `dz` into the sample (`M` values): for a
+/// path whose moves are known to better than the rounding of its positions
+/// (the torque holds their fourth difference; [`Feedforward::step_by`]).
+///
+/// # Safety
+/// As [`step`].
+pub unsafe fn step_by<S: Stepper<N, M>, const N: usize, const M: usize>(
+    handle: *mut Handle<S, N, M>,
+    dz: *const f64,
+    u: *mut f64,
+    q_m: *mut f64,
+    v_m: *mut f64,
+) -> FlexdaeStatus {
+    // SAFETY: the caller's contract
+    unsafe { step_with(handle, dz, (u, q_m, v_m), S::advance_by) }
+}
+
+/// A step of `solve` on the `M` values at `reference`, its torque and motor
+/// references into the outputs (NULL to skip).
+///
+/// # Safety
+/// As [`step`].
+unsafe fn step_with<S: Stepper<N, M>, const N: usize, const M: usize>(
+    handle: *mut Handle<S, N, M>,
+    reference: *const f64,
+    (u, q_m, v_m): (*mut f64, *mut f64, *mut f64),
+    solve: fn(&mut S, &SVector<f64, M>) -> StepResult<N, M>,
+) -> FlexdaeStatus {
     guarded(|| {
         // SAFETY: the caller's contract
         let Some(handle) = (unsafe { handle.as_mut() }) else { return FLEXDAE_NULL_ARGUMENT };
         // SAFETY: the caller's contract
-        let z = match unsafe { read::<M>(z_next) } {
+        let z = match unsafe { read::<M>(reference) } {
             Ok(z) => z,
             Err(e) => return e,
         };
-        match handle.solver.advance(&z) {
+        match solve(&mut handle.solver, &z) {
             Ok((t, torque, state)) => {
                 (handle.t, handle.last) = (t, state);
                 // SAFETY: the caller's contract

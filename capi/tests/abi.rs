@@ -1,10 +1,11 @@
 //! The C ABI's contract, called from Rust as C would: status codes for NULL
 //! pointers, bad numbers (a NaN or negative mass among them) and small buffers, a failed step that changes
-//! nothing and says why, the parameter names, and the preview solver of a
-//! robot that is not minimum phase stepping as the Rust one does.
+//! nothing and says why, the parameter names, a step given the reference's
+//! move, and the preview solver of a robot that is not minimum phase stepping
+//! as the Rust one does.
 
 use flexdae_capi::FlexdaeStatus::{self, *};
-use flexdae_capi::{CausalHandle, Feedforward, create, destroy, last_error, nominal_parameters, parameter_name, state, step};
+use flexdae_capi::{CausalHandle, Feedforward, create, destroy, last_error, nominal_parameters, parameter_name, state, step, step_by};
 use flexdae_model::Model;
 use flexdae_planar5dof::Planar5dof;
 use std::ptr::{null, null_mut};
@@ -47,6 +48,33 @@ fn bad_arguments_get_their_status_and_no_handle() {
         let status = unsafe { create::<Planar5dof, 3, 2>(parameters.as_ptr(), 0.0005, 4, [0.0, 0.3, 0.0].as_ptr(), z0.as_ptr(), &mut handle) };
         assert_eq!((status, handle), (FLEXDAE_INVALID_PARAMETERS, null_mut()), "tool mass {mass}");
     }
+}
+
+/// `step_by` (the reference's move) steps as the Rust solver's `step_by`, bit
+/// for bit, and a non-finite move is refused like a non-finite reference.
+#[test]
+fn a_step_given_the_reference_move_is_the_rust_one() {
+    let (status, handle) = created(0.0005, 4);
+    assert_eq!(status, FLEXDAE_OK);
+    let robot = Planar5dof::nominal();
+    let z0 = nalgebra::SVector::from(rest_output());
+    let x0 = flexdae_solver::initial_state_at_rest(&robot, &z0, &nalgebra::SVector::from([0.0, 0.3, 0.0])).unwrap();
+    let mut rust = Causal::new(robot, 0.0005, 4, x0, 0.0, flexdae_solver::Options::default()).unwrap().with_start_reference(&z0);
+    let mut u = [0.0; 2];
+    // SAFETY: the handle is live, the arrays have M values
+    assert_eq!(unsafe { step_by::<Causal, 3, 2>(handle, [f64::NAN, 0.0].as_ptr(), u.as_mut_ptr(), null_mut(), null_mut()) }, FLEXDAE_INVALID_ARGUMENT);
+    for k in 1..=100 {
+        // a 1 mm move in x, C^2
+        let s = |k: usize| (k as f64 / 80.0).min(1.0);
+        let p = |s: f64| 0.001 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+        let dz = [p(s(k)) - p(s(k - 1)), 0.0];
+        let expected = rust.step_by(&nalgebra::SVector::from(dz)).unwrap();
+        // SAFETY: the handle is live, the arrays have M values
+        assert_eq!(unsafe { step_by::<Causal, 3, 2>(handle, dz.as_ptr(), u.as_mut_ptr(), null_mut(), null_mut()) }, FLEXDAE_OK);
+        assert_eq!(u.map(f64::to_bits), [0, 1].map(|i| expected.u[i].to_bits()), "sample {k}");
+    }
+    // SAFETY: the handle is live and not used after
+    assert_eq!(unsafe { destroy::<Causal, 3, 2>(handle) }, FLEXDAE_OK);
 }
 
 #[test]

@@ -131,7 +131,7 @@ struct Solver<'a> {
 fn stepping_functions(names: &Names, s: &Solver) -> TokenStream {
     let Names { n, m, .. } = names;
     let f = |what: &str| names.function(&format!("{}{what}", s.prefix));
-    let (step, state, last_error, destroy) = (f("step"), f("state"), f("last_error"), f("destroy"));
+    let (step, step_by, state, last_error, destroy) = (f("step"), f("step_by"), f("state"), f("last_error"), f("destroy"));
     let Solver { handle, solver, inner, reference, step_doc, .. } = s;
     let destroy_doc = format!(" Free a {} (NULL does nothing).", s.what);
     quote! {
@@ -139,6 +139,15 @@ fn stepping_functions(names: &Names, s: &Solver) -> TokenStream {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn #step(handle: *mut #handle, #reference: *const f64, u: *mut f64, q_m: *mut f64, v_m: *mut f64) -> FlexdaeStatus {
             unsafe { flexdae_capi::step::<#solver, #n, #m>(handle.cast::<#inner>(), #reference, u, q_m, v_m) }
+        }
+
+        /// The step for the reference's move `dz` into that sample (M values)
+        /// instead of the reference itself: for a path whose moves are known
+        /// to better than the rounding of its positions (the torque holds
+        /// their fourth difference). Outputs and failure as the step's.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn #step_by(handle: *mut #handle, dz: *const f64, u: *mut f64, q_m: *mut f64, v_m: *mut f64) -> FlexdaeStatus {
+            unsafe { flexdae_capi::step_by::<#solver, #n, #m>(handle.cast::<#inner>(), dz, u, q_m, v_m) }
         }
 
         /// The last solved sample: its time, arm positions and speeds (N values
