@@ -542,15 +542,15 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
     times.sort_by(f64::total_cmp);
     let quantile = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize] * 1e6;
     let angle_output = RowRoles::<N, M>::of::<R>().map_or([false; M], |roles| roles.angle_output);
+    let (deflection, deflection_warning) = deflection_note(&t, &unbalanced_deflection, &angle_output);
     Ok(format!(
-        "{} samples from t = {t0:.4} s (preview {p} samples, {:.4} s), step time median {:.1} us, p99 {:.1} us, max {:.1} us, written to {}{}{warnings}",
+        "{} samples from t = {t0:.4} s (preview {p} samples, {:.4} s), step time median {:.1} us, p99 {:.1} us, max {:.1} us, written to {}{deflection}{warnings}{deflection_warning}",
         t.len(),
         p as f64 * h,
         quantile(0.5),
         quantile(0.99),
         quantile(1.0),
         request.out.display(),
-        deflection_note(&t, &unbalanced_deflection, &angle_output)
     ))
 }
 
@@ -564,34 +564,35 @@ const PREVIEW_DEFLECTION_WARNING: f64 = 5e-5;
 /// What the preview's unbalanced elastic forces say of its accuracy
 /// ([`flexdae_inversion::preview::PreviewSample::unbalanced_deflection`]):
 /// the largest static deflection of the tool's position (mm) and
-/// orientation (mrad) outputs, when, and a warning above
-/// [`PREVIEW_DEFLECTION_WARNING`].
-fn deflection_note<const M: usize>(t: &[f64], deflections: &[Option<SVector<f64, M>>], angle_output: &[bool; M]) -> String {
-    let largest = |angles: bool| {
+/// orientation (mrad) outputs and when, and a warning line above
+/// [`PREVIEW_DEFLECTION_WARNING`] (empty below).
+fn deflection_note<const M: usize>(t: &[f64], deflections: &[Option<SVector<f64, M>>], angle_output: &[bool; M]) -> (String, String) {
+    let largest_of = |angles: bool| {
         let outputs = |d: &SVector<f64, M>| (0..M).filter(|&i| angle_output[i] == angles).map(|i| d[i].abs()).fold(0.0, f64::max);
         deflections.iter().enumerate().filter_map(|(k, d)| Some((outputs(d.as_ref()?), t[k]))).fold((0.0, t[0]), |a, b| if b.0 > a.0 { b } else { a })
     };
     if deflections.iter().any(Option::is_none) {
-        return "; the arm's stiffness at rest is singular, so the preview's accuracy is not estimated".into();
+        return ("; the arm's stiffness at rest is singular, so the preview's accuracy is not estimated".into(), String::new());
     }
-    let ((position, t_position), (angle, t_angle)) = (largest(false), largest(true));
+    let ((position, t_position), (angle, t_angle)) = (largest_of(false), largest_of(true));
     let mut note = format!("; its unbalanced elastic forces would deflect the tool statically by up to {:.4} mm (t = {t_position:.4} s)", position * 1e3);
     if angle_output.contains(&true) {
         let _ = write!(note, " and {:.4} mrad (t = {t_angle:.4} s)", angle * 1e3);
     }
     note.push_str(": expect a path error of one to four times that");
-    if position.max(angle) > PREVIEW_DEFLECTION_WARNING {
-        let _ = write!(
-            note,
-            "\nwarning: the preview may miss the path by some {:.4} to {:.4} mm or mrad (its unbalanced elastic forces' static \
-             deflection is above {:.2}): its look-ahead or the start's linearisation falls short on this path; --noncausal solves \
-             the whole path exactly",
-            position.max(angle) * 1e3,
-            4.0 * position.max(angle) * 1e3,
-            PREVIEW_DEFLECTION_WARNING * 1e3
-        );
+    let largest = position.max(angle);
+    if largest <= PREVIEW_DEFLECTION_WARNING {
+        return (note, String::new());
     }
-    note
+    let warning = format!(
+        "\nwarning: the preview may miss the path by some {:.4} to {:.4} mm or mrad (its unbalanced elastic forces' static \
+         deflection is above {:.2}): its look-ahead or the start's linearisation falls short on this path; --noncausal solves \
+         the whole path exactly",
+        largest * 1e3,
+        4.0 * largest * 1e3,
+        PREVIEW_DEFLECTION_WARNING * 1e3
+    );
+    (note, warning)
 }
 
 /// Why a run may have failed, from the zero dynamics at its last solved
