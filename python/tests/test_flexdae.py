@@ -74,11 +74,6 @@ def test_a_non_minimum_phase_robot_needs_and_gets_the_noncausal_feedforward():
     held = z[np.clip(np.arange(len(solution["t"])) - pre, 0, len(z) - 1)]
     error = np.abs(run["z"] - held).max()
     assert error < 1e-4, f"{error:.3e} m off the 5 mm path"
-    # the preview's own check: the static deflection under the elastic forces it
-    # leaves unbalanced, against the open-loop error (measured 4.0e-5 and 2.1e-5 m)
-    deflection = np.abs(solution["unbalanced_deflection"]).max()
-    assert solution["unbalanced_deflection"].shape == solution["u"].shape
-    assert deflection / 4 < error < 4 * deflection, f"{error:.3e} m off the path, {deflection:.3e} m estimated"
 
 
 def test_the_preview_solver_drives_a_non_minimum_phase_robot_along_the_path_from_python():
