@@ -2,7 +2,8 @@
 
 use crate::robot::resolve;
 use flexdae_inversion::{
-    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, order_grows_modes, resolved_order, run_preview, solve_noncausal_falling_back,
+    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, SampledReference, order_grows_modes, resolved_order, run_preview,
+    solve_noncausal_falling_back,
 };
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
@@ -103,6 +104,8 @@ pub struct Request<'a> {
     pub limits: Vec<MotorLimits>,
     /// A parameter file whose values replace the spec's.
     pub parameters: Option<&'a Path>,
+    /// The reference's rows are offsets from this output (`None`: absolute).
+    pub reference_origin: Option<Vec<f64>>,
 }
 
 struct Solve<'a> {
@@ -154,6 +157,18 @@ pub fn rest_state<const N: usize, const M: usize, R: Model<N, M>>(
     Ok((first, note))
 }
 
+/// The origin a reference's rows are offsets from, given as `values` (one
+/// per output of `outputs`; `None`: zero, the rows absolute) under the
+/// option `name`.
+pub fn reference_origin<const M: usize>(values: Option<&[f64]>, outputs: &[&str], name: &str) -> Result<SVector<f64, M>, String> {
+    match values {
+        None => Ok(SVector::zeros()),
+        Some(values) if values.len() != M => Err(format!("{name}: {} values for the {M} outputs {}", values.len(), outputs.join(" "))),
+        Some(values) if !values.iter().all(|v| v.is_finite()) => Err(format!("{name}: every value must be a finite number")),
+        Some(values) => Ok(SVector::from_column_slice(values)),
+    }
+}
+
 /// Rest states closer than this (rad or m, every DOF) are the same branch.
 const SAME_BRANCH: f64 = 1e-6;
 
@@ -167,7 +182,9 @@ impl RobotVisitor for Solve<'_> {
             let angle_output = RowRoles::of::<R>().map_or([false; M], |roles| roles.angle_output);
             check_smoothness(&z, &angle_output, &self.reference.t, request.reference)?;
         }
-        let (x0, mut branch) = rest_state(&robot, &z[0], &request.guess)?;
+        let origin = reference_origin(request.reference_origin.as_deref(), R::INFO.outputs, "--reference-origin")?;
+        let samples = SampledReference { origin, offsets: &z };
+        let (x0, mut branch) = rest_state(&robot, &(origin + z[0]), &request.guess)?;
         match check_decoupling(&robot, &x0, request.reference).map_err(|e| branch.clone() + &e)? {
             // stable inversion solves the DAE as it is, at its higher index: said, not refused
             Some(why) if request.noncausal.is_some() || request.preview.is_some() => {
@@ -176,16 +193,17 @@ impl RobotVisitor for Solve<'_> {
             Some(why) => return Err(branch + &why),
             None => {}
         }
-        solve(&robot, request, &self.reference, &z, &x0).map(|s| branch.clone() + &s).map_err(|e| branch + &e)
+        solve(&robot, request, &self.reference, samples, &x0).map(|s| branch.clone() + &s).map_err(|e| branch + &e)
     }
 }
 
-/// The feedforward from the rest state `x0`: stable inversion if asked for, else causal.
+/// The feedforward of the samples `z` (as read: absolute, or offsets from an
+/// origin) from the rest state `x0`: stable inversion if asked for, else causal.
 fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     request: &Request<'_>,
     reference: &Reference,
-    z: &[SVector<f64, M>],
+    z: SampledReference<'_, M>,
     x0: &State<N, M>,
 ) -> Result<String, String> {
     if request.noncausal.is_some() || request.preview.is_some() {
@@ -207,7 +225,8 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     if let Some(why) = order_grows_modes(robot, request.h, request.order.unwrap_or(1), x0) {
         return Err(format!("{}: {why}", request.reference.display()));
     }
-    causal(robot, request, reference.t[0], z, x0)
+    // the rest state names the frame: only the moves between samples enter the steps
+    causal(robot, request, reference.t[0], z.offsets, x0)
 }
 
 /// Why no causal feedforward exists from the rest state `x0`: its unstable
@@ -461,7 +480,7 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     request: &Request<'_>,
     order: usize,
-    z: &[SVector<f64, M>],
+    z: SampledReference<'_, M>,
     x0: &State<N, M>,
     options: &NoncausalOptions,
 ) -> Result<String, String> {
@@ -479,8 +498,8 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     if terminal {
         eprintln!();
     }
-    let (solution, fell_back) =
-        solved.map_err(|e| format!("{}: {}", request.reference.display(), noncausal_failure(robot, x0, (z, request.h), (order, may_fall_back), &e)))?;
+    let (solution, fell_back) = solved
+        .map_err(|e| format!("{}: {}", request.reference.display(), noncausal_failure(robot, x0, (&z.outputs(), request.h), (order, may_fall_back), &e)))?;
     let note = fell_back.map_or_else(String::new, |(order, e)| format!("BDF {order}: {e}; so BDF {A_STABLE_ORDER}: "));
     let seconds = started.elapsed().as_secs_f64();
     let warnings = write_solution(request, &solution.t, &solution.u, &solution.states)?;
@@ -511,7 +530,7 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     request: &Request<'_>,
     order: usize,
-    z: &[SVector<f64, M>],
+    z: SampledReference<'_, M>,
     x0: &State<N, M>,
     look_ahead: Option<f64>,
 ) -> Result<String, String> {
@@ -521,7 +540,8 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
         Some(s) => return Err(format!("--preview-time must be a number >= 0 (got {s})")),
         None => None,
     };
-    let run = match run_preview(robot, h, order, z, x0, samples) {
+    // the rest state names the frame: only the moves between samples enter the steps
+    let run = match run_preview(robot, h, order, z.offsets, x0, samples) {
         Ok(run) => run,
         Err(PreviewRunError::Setup(e)) => return Err(e.to_string()),
         Err(PreviewRunError::Step { partial, error }) => {
@@ -530,7 +550,7 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
                 "{}: {} (the {} samples before it are in {}); where the internal dynamics change much along the path (an \
                  unstable zero moving towards the imaginary axis) the preview solver can fail: --noncausal solves the whole path",
                 request.reference.display(),
-                preview_failure(robot, x0, (z, h), &partial, &error),
+                preview_failure(robot, x0, (&z.outputs(), h), &partial, &error),
                 partial.t.len(),
                 request.out.display()
             ));

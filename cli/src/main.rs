@@ -79,6 +79,11 @@ enum Command {
         /// Parameter file (JSON, as flexdae identify writes it) whose values replace the spec's.
         #[arg(long)]
         parameters: Option<PathBuf>,
+        /// The reference's z1..zM are offsets from this output (comma separated): offsets
+        /// from the path's centre round as the path does, not as the tool's distance from the
+        /// base, whose rounding the torque shows as chatter at small sample times.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        reference_origin: Option<Vec<f64>>,
     },
     /// Time the feedforward step over a circle like the paper's (JSON to stdout).
     Bench {
@@ -231,6 +236,7 @@ fn main() -> ExitCode {
             preview_time,
             allow_rough,
             parameters,
+            reference_origin,
         } => ffw::run(&ffw::Request {
             spec: &spec,
             reference: &reference,
@@ -248,6 +254,7 @@ fn main() -> ExitCode {
             tolerance,
             limits: Vec::new(),
             parameters: parameters.as_deref(),
+            reference_origin,
         }),
     };
     match result {

@@ -1,5 +1,6 @@
 //! `flexdae ffw` end to end: CSV in, CSV out, errors with the failing time.
 
+use flexdae_sim::profile::{Motion, PolynomialStep};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -173,13 +174,62 @@ fn a_non_minimum_phase_robot_is_pointed_to_stable_inversion() {
 /// benchmark circle, 0.2 s sampled at `h`, into `dir/z.csv`.
 fn spatial3r_move(dir: &Path, h: f64) {
     let start = spatial3r_circle(dir, 2)[0][1..].to_vec();
+    let c4 = |s: f64| s.powi(5) * (126.0 - 420.0 * s + 540.0 * s * s - 315.0 * s.powi(3) + 70.0 * s.powi(4));
+    std::fs::write(dir.join("z.csv"), spatial3r_move_from(&start, h, c4)).unwrap();
+}
+
+/// The rows of [`spatial3r_move`] from `start`, along the smooth step `p(s)`.
+fn spatial3r_move_from(start: &[f64], h: f64, p: impl Fn(f64) -> f64) -> String {
     let mut reference = String::from("t,z1,z2,z3\n");
     for k in 0..=(0.2 / h).round() as usize {
-        let s = (k as f64 * h / 0.15).min(1.0);
-        let p = s.powi(5) * (126.0 - 420.0 * s + 540.0 * s * s - 315.0 * s.powi(3) + 70.0 * s.powi(4));
+        let p = p((k as f64 * h / 0.15).min(1.0));
         reference += &format!("{:e},{:e},{:e},{:e}\n", k as f64 * h, start[0], start[1] + 0.02 * p, start[2] + 0.01 * p);
     }
-    std::fs::write(dir.join("z.csv"), reference).unwrap();
+    reference
+}
+
+/// The rows of an output CSV, as numbers.
+fn rows_of(out: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(out).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
+}
+
+/// `--reference-origin`: rows given as offsets from the move's start (a C^6
+/// move this time) solve the same motion as the absolute rows, and their rounding is the 20 mm
+/// move's, not that of the tool about 1 m out, which the torque (a fourth
+/// difference) shows. Largest second difference of the noncausal BDF 4
+/// torque over its peak at 0.25 ms, measured: 4.2e-4 from offsets, 1.8e-3
+/// from the absolute rows. A wrong count of origin values is refused.
+#[test]
+fn a_reference_given_as_offsets_from_an_origin_solves_the_same_motion_more_smoothly() {
+    let scratch_dir = scratch("origin");
+    let dir = scratch_dir.path();
+    let start = spatial3r_circle(dir, 2)[0][1..].to_vec();
+    // C^6 (the torque's second difference is the path's sixth), evaluated
+    // to its rounding: a plain Horner of its alternating coefficients is rough
+    let step = PolynomialStep::new(1.0, 1.0, 6);
+    let c6 = |s: f64| step.at(s)[0];
+    let run = |start: &[f64], extra: &[&str]| {
+        std::fs::write(dir.join("z.csv"), spatial3r_move_from(start, 0.00025, c6)).unwrap();
+        let (output, out) = ffw_of("spatial3r.yaml", dir, "0.00025", &[&["--noncausal", "--post-actuation", "0.05"], extra].concat());
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        rows_of(&out)
+    };
+    let origin = start.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(",");
+    let (absolute, offsets) = (run(&start, &[]), run(&[0.0; 3], &["--reference-origin", &origin]));
+    assert_eq!(absolute.len(), offsets.len());
+    // t, u1..u3, then the states: the arm positions agree to their rounding
+    let positions_apart = absolute.iter().zip(&offsets).flat_map(|(a, b)| (4..12).map(move |i| (a[i] - b[i]).abs())).fold(0.0, f64::max);
+    assert!(positions_apart < 1e-12, "arm positions {positions_apart:.3e} apart");
+    let roughness = |rows: &[Vec<f64>]| {
+        let peak = rows.iter().flat_map(|r| r[1..4].iter().map(|v| v.abs())).fold(0.0, f64::max);
+        rows.windows(3).flat_map(|w| (1..4).map(move |i| (w[0][i] - 2.0 * w[1][i] + w[2][i]).abs())).fold(0.0, f64::max) / peak
+    };
+    let (from_absolute, from_offsets) = (roughness(&absolute), roughness(&offsets));
+    println!("second differences over the peak: {from_absolute:.3e} from absolute rows, {from_offsets:.3e} from offsets");
+    assert!(from_offsets < 1e-3 && from_offsets < 0.5 * from_absolute, "{from_offsets:.3e} from offsets, {from_absolute:.3e} from absolute rows");
+    let (wrong, _) = ffw_of("spatial3r.yaml", dir, "0.00025", &["--noncausal", "--reference-origin", "0.1,0.2"]);
+    assert_eq!(wrong.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&wrong.stderr).contains("--reference-origin: 2 values for the 3 outputs"), "{}", String::from_utf8_lossy(&wrong.stderr));
 }
 
 /// `--noncausal` on the non-minimum-phase spatial3r: a 20 mm move that the

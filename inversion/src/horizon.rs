@@ -73,6 +73,9 @@ pub(crate) struct Horizon<'a, R, const N: usize, const M: usize> {
     pub move_beta: Vec<f64>,
     /// Reference at every sample of the window.
     pub z: Vec<SVector<f64, M>>,
+    /// The reference's move into every sample of the window (the first
+    /// zero), from its offsets as given ([`crate::SampledReference`]).
+    pub reference_moves: Vec<SVector<f64, M>>,
     pub start: RestBoundary<N>,
     pub end: RestBoundary<N>,
     /// Row scales of the elastic equations (the largest entry of their current block).
@@ -273,7 +276,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Horizon<'_, R, N, M> {
         output_errors.push(self.roles.wrapped(self.robot.output(&q.q[0]) - self.z[0]));
         for n in 1..q.q.len() {
             let tool_move = self.robot.output_increment(&q.q[n - 1], &trig[n - 1], &TrigStep::of(&trig[n - 1], &q.move_into(n)));
-            output_errors.push(output_errors[n - 1] + tool_move - self.roles.wrapped(self.z[n] - self.z[n - 1]));
+            output_errors.push(output_errors[n - 1] + tool_move - self.reference_moves[n]);
         }
         for (first, last, at_start) in self.boundaries() {
             let (rest, boundary_rows) = if at_start { (&self.start, &self.start.stable_rows) } else { (&self.end, &self.end.unstable_rows) };

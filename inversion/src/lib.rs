@@ -31,6 +31,32 @@ use nalgebra::{Complex, SVector};
 pub use preview::{Preview, PreviewError, PreviewRun, PreviewRunError, PreviewSample, run_preview};
 use std::fmt;
 
+/// A sampled reference, `Z(k h) = origin + offsets[k]`, `k = 0..`. The
+/// window reads only the moves between samples after the first (as the
+/// causal step does), so offsets from a nearby origin (the path's centre)
+/// keep their rounding that of the path, not of the tool's distance from the
+/// base: the torque holds the reference's fourth difference, and 2 m out
+/// that rounding shows as chatter at small sample times.
+#[derive(Debug, Clone, Copy)]
+pub struct SampledReference<'a, const M: usize> {
+    /// Where the offsets are measured from.
+    pub origin: SVector<f64, M>,
+    /// Each sample's output less `origin`.
+    pub offsets: &'a [SVector<f64, M>],
+}
+
+impl<'a, const M: usize> SampledReference<'a, M> {
+    /// The reference `z` as absolute outputs (origin zero).
+    pub fn absolute(z: &'a [SVector<f64, M>]) -> Self {
+        Self { origin: SVector::zeros(), offsets: z }
+    }
+
+    /// Every sample's absolute output (the offsets themselves when the origin is zero).
+    pub fn outputs(&self) -> Vec<SVector<f64, M>> {
+        if self.origin.iter().all(|v| *v == 0.0) { self.offsets.to_vec() } else { self.offsets.iter().map(|v| self.origin + v).collect() }
+    }
+}
+
 /// Settings of the noncausal solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NoncausalOptions {
@@ -348,7 +374,7 @@ pub fn solve_noncausal<R: Model<N, M>, const N: usize, const M: usize>(
     guess: &SVector<f64, N>,
     options: &NoncausalOptions,
 ) -> Result<NoncausalSolution<N, M>, NoncausalError> {
-    solve_noncausal_reporting(robot, h, order, z, guess, options, &mut |_, _| {})
+    solve_noncausal_reporting(robot, h, order, SampledReference::absolute(z), guess, options, &mut |_, _| {})
 }
 
 /// [`solve_noncausal_reporting`] at `order`, and, when that order was chosen
@@ -364,31 +390,33 @@ pub fn solve_noncausal_falling_back<R: Model<N, M>, const N: usize, const M: usi
     h: f64,
     order: usize,
     may_fall_back: bool,
-    z: &[SVector<f64, M>],
+    reference: SampledReference<'_, M>,
     guess: &SVector<f64, N>,
     options: &NoncausalOptions,
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<(NoncausalSolution<N, M>, Option<(usize, NoncausalError)>), NoncausalError> {
-    match solve_noncausal_reporting(robot, h, order, z, guess, options, progress) {
+    match solve_noncausal_reporting(robot, h, order, reference, guess, options, progress) {
         Err(error @ (NoncausalError::Singular { .. } | NoncausalError::AlongPath { .. })) if may_fall_back && order > A_STABLE_ORDER => {
-            let solution = solve_noncausal_reporting(robot, h, A_STABLE_ORDER, z, guess, options, progress)?;
+            let solution = solve_noncausal_reporting(robot, h, A_STABLE_ORDER, reference, guess, options, progress)?;
             Ok((solution, Some((order, error))))
         }
         solved => solved.map(|solution| (solution, None)),
     }
 }
 
-/// [`solve_noncausal`], calling `progress(iteration, step)` after each Newton
-/// iteration over the window (a long window takes seconds).
+/// [`solve_noncausal`] of a reference in any frame ([`SampledReference`]),
+/// calling `progress(iteration, step)` after each Newton iteration over the
+/// window (a long window takes seconds).
 pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>(
     robot: &R,
     h: f64,
     order: usize,
-    z: &[SVector<f64, M>],
+    reference: SampledReference<'_, M>,
     guess: &SVector<f64, N>,
     options: &NoncausalOptions,
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<NoncausalSolution<N, M>, NoncausalError> {
+    let z = &reference.outputs()[..];
     if !(h.is_finite() && h > 0.0 && (1..=bdf::MAX_ORDER).contains(&order)) || z.len() < 2 {
         return Err(NoncausalError::Input(format!("need h > 0, order 1 to {}, and two samples or more", bdf::MAX_ORDER)));
     }
@@ -432,7 +460,11 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
     }
     // window samples: history (the last of which is t = -T_pre), pre, path, post
     let held_start = depth - 1 + n_pre;
-    let window: Vec<SVector<f64, M>> = (0..held_start).map(|_| z[0]).chain(z.iter().copied()).chain((0..n_post).map(|_| z[z.len() - 1])).collect();
+    let held = |z: &[SVector<f64, M>]| -> Vec<SVector<f64, M>> {
+        (0..held_start).map(|_| z[0]).chain(z.iter().copied()).chain((0..n_post).map(|_| z[z.len() - 1])).collect()
+    };
+    let offsets = held(reference.offsets);
+    let reference_moves = std::iter::once(SVector::zeros()).chain(offsets.windows(2).map(|w| roles.wrapped(w[1] - w[0]))).collect();
     let rates = (start.unstable_rates.clone(), start.damped_zeros.clone());
     let t0 = 0.0 - n_pre as f64 * h; // not -0.0 without pre-actuation
     let mut horizon = Horizon {
@@ -443,8 +475,9 @@ pub fn solve_noncausal_reporting<R: Model<N, M>, const N: usize, const M: usize>
         move_beta: move_weights(&beta),
         alpha,
         beta,
-        scales: vec![[1.0; N]; window.len()],
-        z: window,
+        scales: vec![[1.0; N]; offsets.len()],
+        z: held(z),
+        reference_moves,
         start,
         end,
         t_first: t0,

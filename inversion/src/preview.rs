@@ -156,6 +156,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// A preview solver at time `t0`, the robot at rest in `x0` with its output
     /// at `z0`, BDF order `order`; `preview` samples of look-ahead, or `None`
     /// for enough that the slowest unstable mode decays by 1e6 over them.
+    /// `z0` names the frame of the references [`Preview::step`] takes: only
+    /// their moves enter, so an origin near the path keeps their rounding
+    /// the path's.
     pub fn new(robot: R, h: f64, order: usize, x0: State<N, M>, z0: SVector<f64, M>, t0: f64, preview: Option<usize>) -> Result<Self, PreviewError> {
         if !(h.is_finite() && h > 0.0 && (1..=flexdae_solver::bdf::MAX_ORDER).contains(&order)) {
             return Err(PreviewError::Input(format!("need h > 0 and order 1 to {}", flexdae_solver::bdf::MAX_ORDER)));
@@ -652,9 +655,10 @@ impl<const N: usize, const M: usize> fmt::Display for PreviewRunError<N, M> {
 
 impl<const N: usize, const M: usize> std::error::Error for PreviewRunError<N, M> {}
 
-/// [`Preview`] over the reference `z` (`z[k] = Z(k h)`) from the rest state
-/// `x0` at `z[0]`, with `preview` samples of look-ahead (`None`: from the
-/// unstable zeros); rows from `-P h` to `(len - 1 + P) h`.
+/// [`Preview`] over the reference `z` (`z[k] = Z(k h)`, in any frame: its
+/// first sample names it, as [`Preview::new`]'s `z0` does) from the rest
+/// state `x0` at `z[0]`, with `preview` samples of look-ahead (`None`: from
+/// the unstable zeros); rows from `-P h` to `(len - 1 + P) h`.
 pub fn run_preview<R: Model<N, M>, const N: usize, const M: usize>(
     robot: &R,
     h: f64,

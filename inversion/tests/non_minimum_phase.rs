@@ -5,7 +5,9 @@
 mod support;
 
 use flexdae_inversion::boundary::BoundaryError;
-use flexdae_inversion::{NoncausalError, NoncausalOptions, resolved_order, solve_noncausal, solve_noncausal_falling_back, solve_noncausal_reporting};
+use flexdae_inversion::{
+    NoncausalError, NoncausalOptions, SampledReference, resolved_order, solve_noncausal, solve_noncausal_falling_back, solve_noncausal_reporting,
+};
 use flexdae_model::{Model, State};
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_solver::{Options, initial_state_at_rest, solve_trajectory};
@@ -18,9 +20,13 @@ const H: f64 = 0.0005;
 /// A 20 mm move of the tool along y and z in 0.2 s (C^6), held for 0.1 s.
 fn reference(robot: &Spatial3r, guess: &SVector<f64, 8>) -> (Vec<SVector<f64, 3>>, impl Fn(f64) -> Vector3<f64>) {
     let start = robot.output(guess);
-    let step = PolynomialStep::new(0.02, 0.2, 6);
-    let at = move |t: f64| start + Vector3::new(0.0, 1.0, 0.5) * step.at(t)[0];
+    let at = move |t: f64| start + twenty_mm_offset(t);
     ((0..=600).map(|k| at(k as f64 * H)).collect(), at)
+}
+
+/// Where [`reference`]'s move is at `t`, from its start.
+fn twenty_mm_offset(t: f64) -> Vector3<f64> {
+    Vector3::new(0.0, 1.0, 0.5) * PolynomialStep::new(0.02, 0.2, 6).at(t)[0]
 }
 
 fn guess() -> SVector<f64, 8> {
@@ -38,7 +44,9 @@ fn the_noncausal_feedforward_inverts_what_the_causal_one_cannot() {
     assert!(failed_at < 0.3, "the causal feedforward was expected to diverge (failed at {failed_at})");
 
     let mut steps = Vec::new();
-    let solution = solve_noncausal_reporting(&robot, H, 4, &z, &guess, &NoncausalOptions::default(), &mut |k, step| steps.push((k, step))).unwrap();
+    let solution =
+        solve_noncausal_reporting(&robot, H, 4, SampledReference::absolute(&z), &guess, &NoncausalOptions::default(), &mut |k, step| steps.push((k, step)))
+            .unwrap();
     // one report an iteration, the last one's step the solution's
     assert_eq!(steps.iter().map(|s| s.0).collect::<Vec<_>>(), (1..=solution.iterations).collect::<Vec<_>>());
     assert_eq!(steps.last().map(|s| s.1), Some(solution.last_step));
@@ -192,7 +200,7 @@ fn the_fall_back_to_bdf_2_is_taken_only_for_a_singular_window() {
     let (z, _) = reference(&robot, &guess);
     let options = NoncausalOptions::default();
     let direct = solve_noncausal(&robot, H, 4, &z, &guess, &options).unwrap();
-    let (solution, fell_back) = solve_noncausal_falling_back(&robot, H, 4, true, &z, &guess, &options, &mut |_, _| {}).unwrap();
+    let (solution, fell_back) = solve_noncausal_falling_back(&robot, H, 4, true, SampledReference::absolute(&z), &guess, &options, &mut |_, _| {}).unwrap();
     assert!(fell_back.is_none());
     assert_eq!(solution.u, direct.u);
     assert_eq!(solution.states, direct.states);
@@ -203,17 +211,32 @@ fn the_fall_back_to_bdf_2_is_taken_only_for_a_singular_window() {
 /// errors sum the tool's moves, like the causal step. Second differences
 /// over the peak on the 20 mm move at BDF 2, measured: 2.6e-4 at 0.5 ms,
 /// 1.4e-4 at 0.25 ms (2.1e-3 in absolute positions), 9.2e-4 at 0.125 ms
-/// (1.8e-2).
+/// (1.8e-2). At BDF 4 the tool's 1.9 m from the base shows: 1.8e-3 at
+/// 0.25 ms and 1.6e-2 at 0.125 ms, against 1.0e-4 and 1.0e-3 from offsets
+/// from the move's start ([`SampledReference`]), which solve the same
+/// positions to 5e-15.
 #[test]
 fn the_noncausal_torque_is_smooth() {
     let robot = Spatial3r::nominal();
     let guess = guess();
     let (_, at) = reference(&robot, &guess);
+    let roughness = |u: &[SVector<f64, 3>]| {
+        let peak = u.iter().map(|u| u.amax()).fold(0.0, f64::max);
+        u.windows(3).map(|w| (w[0] - w[1] * 2.0 + w[2]).amax()).fold(0.0, f64::max) / peak
+    };
     for h in [0.0005, 0.00025] {
         let z: Vec<SVector<f64, 3>> = (0..=((0.3 / h) as usize)).map(|k| at(k as f64 * h)).collect();
-        let u = solve_noncausal(&robot, h, 2, &z, &guess, &NoncausalOptions::default()).unwrap().u;
-        let peak = u.iter().map(|u| u.amax()).fold(0.0, f64::max);
-        let rough = u.windows(3).map(|w| (w[0] - w[1] * 2.0 + w[2]).amax()).fold(0.0, f64::max) / peak;
+        let rough = roughness(&solve_noncausal(&robot, h, 2, &z, &guess, &NoncausalOptions::default()).unwrap().u);
         assert!(rough < 1e-3, "h = {h}: second differences {rough:.3e} of the peak");
     }
+    let h = 0.00025;
+    let (start, z) = (at(0.0), (0..=((0.3 / h) as usize)).map(|k| at(k as f64 * h)).collect::<Vec<_>>());
+    let offsets: Vec<SVector<f64, 3>> = (0..z.len()).map(|k| twenty_mm_offset(k as f64 * h)).collect();
+    let solve = |reference| solve_noncausal_reporting(&robot, h, 4, reference, &guess, &NoncausalOptions::default(), &mut |_, _| {}).unwrap();
+    let (absolute, offset) = (solve(SampledReference::absolute(&z)), solve(SampledReference { origin: start, offsets: &offsets }));
+    let apart = absolute.states.iter().zip(&offset.states).map(|(a, b)| (a.q_a - b.q_a).amax()).fold(0.0, f64::max);
+    assert!(apart < 1e-12, "the offsets' positions are {apart:.3e} from the absolute reference's");
+    let (from_absolute, from_offsets) = (roughness(&absolute.u), roughness(&offset.u));
+    println!("BDF 4 at h = {h}: second differences {from_absolute:.3e} of the peak from positions, {from_offsets:.3e} from offsets");
+    assert!(from_offsets < 1e-3 && from_offsets < 0.25 * from_absolute, "{from_offsets:.3e} from offsets, {from_absolute:.3e} from positions");
 }

@@ -54,7 +54,7 @@ class Robot(_NativeRobot):
         return super().eval(*(_array(v) for v in (q_a, q_m, v_a, v_m, a_a)))
 
     def ffw(self, z, h, order=None, guess=None, noncausal=False, pre_actuation=None, post_actuation=None,
-            preview=False, preview_time=None, allow_rough=False):
+            preview=False, preview_time=None, allow_rough=False, reference_origin=None):
         """The feedforward of the reference ``z`` (a row per sample ``t_k = k h``)
         from rest at its first row: ``t``, ``u``, ``q_a``, ``q_m``, ``v_a``,
         ``v_m``. Causal (BDF ``order``, default 1); with ``noncausal`` the
@@ -69,9 +69,14 @@ class Robot(_NativeRobot):
         where 4 would make a decaying internal mode grow or miss an unstable
         zero. A reference that
         jumps or kinks (its fourth difference far above the rest of the path)
-        is refused with the rows named, unless ``allow_rough``."""
+        is refused with the rows named, unless ``allow_rough``. With
+        ``reference_origin`` (one value per output) the rows of ``z`` are
+        offsets from it: offsets from the path's centre round as the path
+        does, not as the tool's distance from the base, which at small sample
+        times shows in the torque as chatter."""
+        origin = None if reference_origin is None else [float(v) for v in reference_origin]
         return super().ffw(_array(z), h, order, guess, noncausal, pre_actuation, post_actuation, preview, preview_time,
-                           allow_rough)
+                           allow_rough, origin)
 
     def simulate(self, u, h, z0, guess=None):
         """The robot from rest at the output ``z0``, each row of ``u`` held for

@@ -5,7 +5,7 @@
 //! `FlexdaeError` with the command line's messages.
 
 use flexdae::robot::{Resolved, resolve};
-use flexdae_inversion::{NoncausalOptions, PreviewRunError, resolved_order, run_preview, solve_noncausal_falling_back};
+use flexdae_inversion::{NoncausalOptions, PreviewRunError, SampledReference, resolved_order, run_preview, solve_noncausal_falling_back};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::identification::{IdentifyOptions, MotorData, identify};
@@ -144,6 +144,8 @@ struct Feedforward {
     preview: Option<Option<f64>>,
     /// Solve a reference that jumps or kinks ([`flexdae::ffw::roughness`]).
     allow_rough: bool,
+    /// The rows of `z` are offsets from this output (`None`: absolute).
+    reference_origin: Option<Vec<f64>>,
 }
 
 impl RobotVisitor for Feedforward {
@@ -161,7 +163,9 @@ impl RobotVisitor for Feedforward {
                 return Err(format!("z: {why}"));
             }
         }
-        let (x0, _) = flexdae::ffw::rest_state(&robot, &z[0], &self.guess)?;
+        let origin = flexdae::ffw::reference_origin(self.reference_origin.as_deref(), R::INFO.outputs, "reference_origin")?;
+        let reference = SampledReference { origin, offsets: &z };
+        let (x0, _) = flexdae::ffw::rest_state(&robot, &(origin + z[0]), &self.guess)?;
         // stable inversion: BDF 4 unless it makes a decaying internal mode grow (then 2)
         let inversion_order = || match self.order {
             Some(order) => Ok(order),
@@ -171,8 +175,8 @@ impl RobotVisitor for Feedforward {
             (Some(options), _) => {
                 // an order chosen here may fall back to BDF 2 (and then a failure is BDF 2's)
                 let (order, may_fall_back) = (inversion_order()?, self.order.is_none());
-                let (solution, _) = solve_noncausal_falling_back(&robot, self.h, order, may_fall_back, &z, &x0.q_a, &options, &mut |_, _| {})
-                    .map_err(|e| flexdae::ffw::noncausal_failure(&robot, &x0, (&z, self.h), (order, may_fall_back), &e))?;
+                let (solution, _) = solve_noncausal_falling_back(&robot, self.h, order, may_fall_back, reference, &x0.q_a, &options, &mut |_, _| {})
+                    .map_err(|e| flexdae::ffw::noncausal_failure(&robot, &x0, (&reference.outputs(), self.h), (order, may_fall_back), &e))?;
                 Ok(trajectory(&solution.t, &solution.u, &solution.states))
             }
             (None, Some(look_ahead)) => {
@@ -182,7 +186,7 @@ impl RobotVisitor for Feedforward {
                     None => None,
                 };
                 let run = run_preview(&robot, self.h, inversion_order()?, &z, &x0, samples).map_err(|e| match &e {
-                    PreviewRunError::Step { partial, error } => flexdae::ffw::preview_failure(&robot, &x0, (&z, self.h), partial, error),
+                    PreviewRunError::Step { partial, error } => flexdae::ffw::preview_failure(&robot, &x0, (&reference.outputs(), self.h), partial, error),
                     PreviewRunError::Setup(_) => e.to_string(),
                 })?;
                 let mut arrays = trajectory(&run.t, &run.u, &run.states);
@@ -336,8 +340,9 @@ impl Robot {
     /// from the unstable zeros; also `unbalanced_deflection`, its own check:
     /// `PreviewSample::unbalanced_deflection`); these two default to BDF 4, or 2 where 4
     /// would make a decaying internal mode grow or miss an unstable zero. A
-    /// reference that jumps or kinks is refused unless `allow_rough`.
-    #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None, preview = false, preview_time = None, allow_rough = false))]
+    /// reference that jumps or kinks is refused unless `allow_rough`. With
+    /// `reference_origin` the rows are offsets from that output.
+    #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None, preview = false, preview_time = None, allow_rough = false, reference_origin = None))]
     #[allow(clippy::too_many_arguments)]
     fn ffw<'py>(
         &self,
@@ -352,12 +357,14 @@ impl Robot {
         preview: bool,
         preview_time: Option<f64>,
         allow_rough: bool,
+        reference_origin: Option<Vec<f64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         if noncausal && preview {
             return Err(error("ffw: noncausal and preview are two ways of one thing: ask for one".into()));
         }
         let noncausal = noncausal.then_some(NoncausalOptions { pre_actuation, post_actuation, ..NoncausalOptions::default() });
-        let arrays = self.run(Feedforward { z: copied(&z), h, order, guess, noncausal, preview: preview.then_some(preview_time), allow_rough })?;
+        let arrays =
+            self.run(Feedforward { z: copied(&z), h, order, guess, noncausal, preview: preview.then_some(preview_time), allow_rough, reference_origin })?;
         to_dict(py, arrays)
     }
 

@@ -11,16 +11,26 @@ SPECS = Path(__file__).resolve().parents[2] / "robot-specs"
 H = 0.0005
 
 
-def circle(robot, guess, radius=0.01, seconds=0.3):
-    """A smooth quarter circle of the tool from its rest point, then rest: z of each sample."""
-    z0 = robot.eval(np.array(guess), np.zeros(len(robot.motors)), np.zeros(len(guess)), np.zeros(len(robot.motors)), np.zeros(len(guess)))["z"]
+def rest_output(robot, guess):
+    """The tool's output with the arm at ``guess``."""
+    return robot.eval(np.array(guess), np.zeros(len(robot.motors)), np.zeros(len(guess)), np.zeros(len(robot.motors)), np.zeros(len(guess)))["z"]
+
+
+def circle_offsets(outputs, radius=0.01, seconds=0.3):
+    """A smooth quarter circle from the origin, then rest: the offsets of each sample."""
     t = np.arange(0.0, seconds + 0.1, H)
     s = np.clip(t / seconds, 0.0, 1.0)
     angle = 0.5 * np.pi * s**5 * (126 - 420 * s + 540 * s**2 - 315 * s**3 + 70 * s**4)  # C4 smoothstep
-    z = np.tile(z0, (len(t), 1))
-    z[:, 0] += radius * (np.cos(angle) - 1.0)
-    z[:, 1] += radius * np.sin(angle)
+    z = np.zeros((len(t), outputs))
+    z[:, 0] = radius * (np.cos(angle) - 1.0)
+    z[:, 1] = radius * np.sin(angle)
     return z
+
+
+def circle(robot, guess, radius=0.01, seconds=0.3):
+    """A smooth quarter circle of the tool from its rest point, then rest: z of each sample."""
+    z0 = rest_output(robot, guess)
+    return z0 + circle_offsets(len(z0), radius, seconds)
 
 
 def test_eval_is_consistent_with_its_own_terms_and_finite_differences():
@@ -101,6 +111,21 @@ def test_the_preview_solver_drives_a_non_minimum_phase_robot_along_the_path_from
     assert np.abs(u_preview - u_offline).max() < 0.1 * np.abs(u_offline).max()
     with pytest.raises(flexdae.FlexdaeError, match="ask for one"):
         robot.ffw(z, H, guess=guess, preview=True, noncausal=True)
+
+
+def test_a_reference_given_as_offsets_from_an_origin_solves_the_same_motion():
+    robot = flexdae.Robot(str(SPECS / "spatial3r.yaml"))
+    guess = [0.3, 0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.0]
+    origin = rest_output(robot, guess)
+    offsets = circle_offsets(len(origin), radius=0.005, seconds=0.2)
+    absolute = robot.ffw(origin + offsets, H, guess=guess, noncausal=True)
+    relative = robot.ffw(offsets, H, guess=guess, noncausal=True, reference_origin=origin)
+    assert absolute["q_a"].shape == relative["q_a"].shape
+    assert np.abs(absolute["q_a"] - relative["q_a"]).max() < 1e-12
+    # the torques differ by the absolute positions' rounding, fourfold differenced
+    assert np.abs(absolute["u"] - relative["u"]).max() < 1e-3 * np.abs(absolute["u"]).max()
+    with pytest.raises(flexdae.FlexdaeError, match="reference_origin: 2 values for the 3 outputs"):
+        robot.ffw(offsets, H, guess=guess, noncausal=True, reference_origin=origin[:2])
 
 
 def test_the_tool_mass_is_identified_from_motor_data():
