@@ -228,6 +228,17 @@ pub enum PathCause {
         /// Their growth rates there, 1/s.
         rates: Vec<f64>,
     },
+    /// A motor turns there far faster for the tool's motion than elsewhere
+    /// on the path ([`fastest_motion`]): the path passes near a singular
+    /// configuration.
+    FastMotion {
+        /// Which motor (from 0).
+        motor: usize,
+        /// Its speed between the rest states there, rad/s (m/s for a translation).
+        speed: f64,
+        /// How many times its median motion per unit of the tool's motion along the path.
+        ratio: f64,
+    },
 }
 
 impl fmt::Display for PathCause {
@@ -245,6 +256,12 @@ impl fmt::Display for PathCause {
                     list.join(", ")
                 )
             }
+            Self::FastMotion { motor, speed, ratio } => write!(
+                f,
+                "motor {} turns at {speed:.1} rad/s, {ratio:.0} times its median for the tool's motion along the path: the path \
+                 passes near a singular configuration, where following it asks speeds and torques no gearbox has",
+                motor + 1
+            ),
         }
     }
 }
@@ -576,8 +593,50 @@ fn explained<R: Model<N, M>, const N: usize, const M: usize>(
     rests
         .iter()
         .filter_map(|(n, rest)| Some((*n, rest.as_ref()?)))
-        .find_map(|(n, x)| check_roots(horizon, x).err().map(|cause| NoncausalError::AlongPath { t: horizon.time_of(n), cause }))
-        .unwrap_or(failure)
+        .find_map(|(n, x)| check_roots(horizon, x).err().map(|cause| (n, cause)))
+        .or_else(|| {
+            let known: Vec<_> = rests.iter().filter_map(|(n, rest)| Some((*n, rest.as_ref()?.q_a, horizon.z[*n]))).collect();
+            fastest_motion(&known, horizon.h, &horizon.roles)
+        })
+        .map_or(failure, |(n, cause)| NoncausalError::AlongPath { t: horizon.time_of(n), cause })
+}
+
+/// A motor counts as too fast where it moves more than this many times its
+/// median for the tool's motion. On a 50 mm circle of industrial6 whose
+/// window diverged (Newton steps of 2 rad, then growing), the tool passed
+/// within some 7 mm of the base axis: between rest states 8 ms apart axis 1
+/// turned 145 rad per metre of the tool's motion, 14 times its median.
+const FAST_MOTION_RATIO: f64 = 10.0;
+
+/// Where a motor of the rest states along the path (`rests`: sample, arm
+/// positions, reference; `h` apart per sample) moves more than
+/// [`FAST_MOTION_RATIO`] times its median for the tool's motion between
+/// them (the fastest such motor, where it is fastest): the sample and the
+/// cause. The tool's motion is the largest change of an output; intervals
+/// where it moves less than a thousandth of its largest are left out, so
+/// that the holds and the ramps' ends do not count.
+fn fastest_motion<const N: usize, const M: usize>(
+    rests: &[(usize, SVector<f64, N>, SVector<f64, M>)],
+    h: f64,
+    roles: &RowRoles<N, M>,
+) -> Option<(usize, PathCause)> {
+    let tool_moves: Vec<f64> = rests.windows(2).map(|w| roles.wrapped(w[1].2 - w[0].2).amax()).collect();
+    let largest = tool_moves.iter().copied().fold(0.0, f64::max);
+    let moving: Vec<usize> = (0..tool_moves.len()).filter(|&i| tool_moves[i] > 1e-3 * largest).collect();
+    let moved = |dof: usize, i: usize| (rests[i + 1].1[dof] - rests[i].1[dof]).abs();
+    let speed = |motor: usize, i: usize| moved(roles.motor_dof[motor], i) / ((rests[i + 1].0 - rests[i].0) as f64 * h);
+    // each motor's largest gain over its median (a motor that mostly rests has none)
+    let candidates = roles.motor_dof.iter().enumerate().filter_map(|(motor, &dof)| {
+        let gain = |i: usize| moved(dof, i) / tool_moves[i];
+        let mut gains: Vec<f64> = moving.iter().map(|&i| gain(i)).collect();
+        gains.sort_by(f64::total_cmp);
+        let median = gains.get(gains.len() / 2).copied().filter(|m| *m > 0.0)?;
+        let i = moving.iter().copied().max_by(|&a, &b| gain(a).total_cmp(&gain(b)))?;
+        let ratio = gain(i) / median;
+        (ratio > FAST_MOTION_RATIO).then_some((motor, i, ratio))
+    });
+    let (motor, i, ratio) = candidates.max_by(|a, b| speed(a.0, a.1).total_cmp(&speed(b.0, b.1)))?;
+    Some((rests[i + 1].0, PathCause::FastMotion { motor, speed: speed(motor, i), ratio }))
 }
 
 /// Whether the internal dynamics at the rest state `x` split as at the
@@ -737,4 +796,51 @@ fn complete<R: Model<N, M>, const N: usize, const M: usize>(
         solution.states.push(x);
     }
     Ok(solution)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flexdae_spatial3r::Spatial3r;
+
+    /// Rest states every 16 samples of 0.5 ms: the tool 1 mm further each,
+    /// every motor 1 mrad, and motor `spike.0` `spike.1` times that into the
+    /// rest state 10.
+    fn rests(spike: (usize, f64)) -> Vec<(usize, SVector<f64, 8>, SVector<f64, 3>)> {
+        let roles = RowRoles::<8, 3>::of::<Spatial3r>().unwrap();
+        let mut q = SVector::<f64, 8>::zeros();
+        (0..20)
+            .map(|k| {
+                if k > 0 {
+                    for (motor, &dof) in roles.motor_dof.iter().enumerate() {
+                        q[dof] += if motor == spike.0 && k == 10 { 1e-3 * spike.1 } else { 1e-3 };
+                    }
+                }
+                (16 * k, q, SVector::<f64, 3>::new(1e-3 * k as f64, 0.0, 0.0))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_motor_far_faster_for_the_tools_motion_than_elsewhere_is_named_where_it_is_fastest() {
+        let roles = RowRoles::<8, 3>::of::<Spatial3r>().unwrap();
+        let Some((n, PathCause::FastMotion { motor, speed, ratio })) = fastest_motion(&rests((1, 30.0)), 0.0005, &roles) else {
+            panic!("no fast motion found")
+        };
+        assert_eq!((n, motor), (160, 1));
+        assert!((ratio - 30.0).abs() < 1e-9 && (speed - 30e-3 / 0.008).abs() < 1e-9, "ratio {ratio}, speed {speed}");
+        // five times as fast is a path, not a singular configuration
+        assert_eq!(fastest_motion(&rests((1, 5.0)), 0.0005, &roles), None);
+    }
+
+    #[test]
+    fn a_motor_that_mostly_rests_is_not_taken_for_a_fast_one() {
+        let roles = RowRoles::<8, 3>::of::<Spatial3r>().unwrap();
+        let mut rests = rests((0, 1.0));
+        let dof = roles.motor_dof[2];
+        for (k, rest) in rests.iter_mut().enumerate() {
+            rest.1[dof] = if k >= 15 { 0.05 } else { 0.0 };
+        }
+        assert_eq!(fastest_motion(&rests, 0.0005, &roles), None);
+    }
 }
