@@ -231,11 +231,13 @@ pub struct Trig<const N: usize> {
 }
 
 impl<const N: usize> Trig<N> {
-    /// Exact values at `q_a`.
+    /// Exact values at `q_a` (musl's `sincos`, in Rust: the same on every
+    /// platform, and without the C library's rounding-mode switches, which
+    /// took a tenth of a feedforward step).
     pub fn of(q_a: &SVector<f64, N>) -> Self {
         let mut trig = Self { cos: SVector::zeros(), sin: SVector::zeros() };
         for (k, q) in q_a.iter().enumerate() {
-            (trig.sin[k], trig.cos[k]) = q.sin_cos();
+            (trig.sin[k], trig.cos[k]) = libm::sincos(*q);
         }
         trig
     }
@@ -266,9 +268,13 @@ pub struct TrigStep<const N: usize> {
 #[inline]
 fn sin_and_cos_minus_one(d: f64) -> (f64, f64) {
     if d.abs() <= 1e-2 {
+        // the Taylor coefficients as products: their rounding (1e-16 of
+        // terms below 2e-5 of the value) is far below the value's own
+        const SIN: [f64; 3] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0];
+        const COS: [f64; 4] = [-0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0];
         let d2 = d * d;
-        let sin = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-        let cos_minus_one = -d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+        let sin = d + d * d2 * (SIN[0] + d2 * (SIN[1] + d2 * SIN[2]));
+        let cos_minus_one = d2 * (COS[0] + d2 * (COS[1] + d2 * (COS[2] + d2 * COS[3])));
         (sin, cos_minus_one)
     } else {
         let half = (d / 2.0).sin();
@@ -372,8 +378,21 @@ pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
 
 #[cfg(test)]
 mod tests {
-    use super::wrap_angle;
+    use super::{sin_and_cos_minus_one, wrap_angle};
     use core::f64::consts::{PI, TAU};
+
+    /// The series of a small move against the half-angle forms (libm's
+    /// `sin`, each good to an ulp or so): within two ulps of each value.
+    #[test]
+    fn a_small_moves_sine_and_cosine_less_one_are_the_functions_own() {
+        for d in [1e-2, -7.3e-3, 3.1e-3, 1e-3, -2.2e-4, 5e-6, 1e-9] {
+            let (sin, cos_minus_one) = sin_and_cos_minus_one(d);
+            let half = (d / 2.0_f64).sin();
+            let (sin_ref, cos_ref) = (d.sin(), -2.0 * half * half);
+            assert!((sin - sin_ref).abs() <= 2.0 * f64::EPSILON * sin_ref.abs(), "sin {d}: {sin:e} against {sin_ref:e}");
+            assert!((cos_minus_one - cos_ref).abs() <= 2.0 * f64::EPSILON * cos_ref.abs(), "cos - 1 {d}: {cos_minus_one:e} against {cos_ref:e}");
+        }
+    }
 
     #[test]
     fn angle_differences_a_turn_apart_are_one() {
