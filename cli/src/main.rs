@@ -6,6 +6,7 @@
 
 use clap::{Parser, Subcommand};
 use flexdae::{analyze, bench, demo, demo_industrial, eval, ffw, identify, import_urdf, zeros};
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -257,13 +258,14 @@ fn main() -> ExitCode {
             reference_origin,
         }),
     };
+    // a closed pipe (`flexdae eval ... | head`) ends the output, not the program in a panic
     match result {
         Ok(output) => {
-            println!("{output}");
+            let _ = writeln!(std::io::stdout(), "{output}");
             ExitCode::SUCCESS
         }
         Err(message) => {
-            eprintln!("{message}");
+            let _ = writeln!(std::io::stderr(), "{message}");
             ExitCode::from(2)
         }
     }

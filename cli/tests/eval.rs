@@ -28,6 +28,29 @@ fn planar() -> PathBuf {
     repo().join("robot-specs/planar5dof.yaml")
 }
 
+/// Output into a pipe whose reader has gone (`flexdae eval ... | head`) ends
+/// quietly: no panic, no backtrace.
+#[test]
+fn a_closed_output_pipe_is_no_panic() {
+    let scratch_dir = scratch();
+    let states_path = scratch_dir.path().join("states.json");
+    let states = format!(r#"{{"states": [{}]}}"#, vec![STATE; 200].join(", "));
+    std::fs::write(&states_path, states).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flexdae"))
+        .args(["eval", "--spec"])
+        .arg(planar())
+        .arg("--states")
+        .arg(&states_path)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code().is_some_and(|c| c == 0) && !stderr.contains("panicked"), "{:?}: {stderr}", out.status);
+}
+
 #[test]
 fn evaluates_every_state_in_order() {
     let states = format!(r#"{{"states": [{STATE}, {}]}}"#, STATE.replace("0.1, 0.3, -0.2", "0.0, 0.0, 0.0"));
