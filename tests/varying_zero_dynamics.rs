@@ -128,3 +128,30 @@ fn a_failed_window_names_where_the_decoupling_is_nearly_singular() {
         format!("; the path passes near a singular decoupling at t = {t:.4} s (smallest singular value {smallest:.1e}, {at_start:.1e} at the start)");
     assert!(message.starts_with("noncausal: singular Newton matrix of the window near t = 1.400000 s") && message.contains(&expected), "{message}");
 }
+
+/// A path that passes near a singular configuration: `demo-industrial`'s
+/// 50 mm circle from industrial6's axes at (-0.78, -0.76, -0.20, 1.45, 0.81,
+/// 1.12) rad, found in a sweep of random circles, takes the tool within some
+/// 7 mm of the base axis. Newton over the window diverges (its first steps
+/// 2 rad); the failure names axis 1 and its speed there, not the window's
+/// end where the matrix went singular. Measured: at t = 0.765 s, 55.9 rad/s,
+/// 13 times its median (at 1 ms; at 0.5 ms 62.0 rad/s, 15 times).
+#[test]
+fn a_path_near_a_singular_configuration_is_named_with_its_fast_motor() {
+    use flexdae_industrial6::Industrial6;
+    use flexdae_sim::inversion_experiment::{InversionExperiment, setup};
+    use flexdae_sim::run::sample_outputs;
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/industrial.yaml");
+    let mut experiment = InversionExperiment::load(&file).unwrap();
+    experiment.initial_configuration = vec![-0.78, 0.0, 0.0, -0.76, 0.0, 0.0, -0.20, 0.0, 0.0, 1.45, 0.81, 1.12];
+    experiment.h = 0.001;
+    let robot = Industrial6::nominal();
+    let (guess, path, map) = setup(&experiment, &robot).unwrap();
+    let z = sample_outputs(&path, &map, experiment.h, ((path.duration() + experiment.settle_time) / experiment.h).ceil() as usize);
+    let options = NoncausalOptions { post_actuation: Some(0.05), ..NoncausalOptions::default() };
+    let error = solve_noncausal(&robot, experiment.h, 2, &z, &guess, &options).unwrap_err();
+    println!("{error}");
+    let NoncausalError::AlongPath { t, cause: PathCause::FastMotion { motor: 0, speed, ratio } } = &error else { panic!("{error}") };
+    // 13 times measured, against the detector's threshold of 10
+    assert!((0.7..0.85).contains(t) && *speed > 30.0 && *ratio > 11.0, "{error}");
+}
