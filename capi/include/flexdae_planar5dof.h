@@ -170,8 +170,8 @@ enum FlexdaeStatus flexdae_planar5dof_destroy(struct FlexdaePlanar5dof *handle);
 /**
  * A preview solver at rest at the first reference `z0` (M values; the
  * rest state on the branch of `guess`, N values), sample time `h`, BDF
- * order `order` (0: 4, or 2 where 4 would make a decaying internal mode
- * grow or miss an unstable zero), `preview` samples of look-ahead (negative: chosen from the
+ * order `order` (0: 4, 3 below h = 0.24 ms, or 2 where that would make a
+ * decaying internal mode grow or miss an unstable zero), `preview` samples of look-ahead (negative: chosen from the
  * unstable internal dynamics), with `parameters` (or the spec's if
  * NULL), into `*out`. FLEXDAE_NO_STABLE_INVERSION: the internal
  * dynamics at `z0` do not split at this sample time and order.

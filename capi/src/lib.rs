@@ -17,7 +17,7 @@
 pub mod status;
 
 pub use flexdae_inversion::Preview;
-use flexdae_inversion::{PreviewError, resolved_order};
+use flexdae_inversion::{PreviewError, default_order, resolved_order};
 use flexdae_model::{Model, State};
 pub use flexdae_solver::Feedforward;
 use flexdae_solver::zero_dynamics::zero_dynamics;
@@ -244,8 +244,9 @@ pub unsafe fn create<R: Model<N, M>, const N: usize, const M: usize>(
 }
 
 /// A preview solver at rest at the reference `z0` (the rest state on the
-/// branch of `guess`), sample time `h`, BDF order `order` (0: 4, or 2 where
-/// 4 would make a decaying internal mode grow or miss an unstable zero),
+/// branch of `guess`), sample time `h`, BDF order `order` (0: 4, 3 below h =
+/// 0.24 ms, or 2 where that would make a decaying internal mode grow or miss
+/// an unstable zero: [`flexdae_inversion::default_order`]),
 /// `preview` samples of
 /// look-ahead (negative: enough that the slowest unstable internal mode
 /// decays by 1e6 over them), with `parameters` (the spec's if NULL), into
@@ -277,7 +278,7 @@ pub unsafe fn preview_create<R: Model<N, M>, const N: usize, const M: usize>(
             return FLEXDAE_INVALID_ARGUMENT;
         }
         let order = match order {
-            0 => match resolved_order(&robot, h, 4, &x0) {
+            0 => match resolved_order(&robot, h, default_order(h), &x0) {
                 Ok((order, _)) => order,
                 Err(_) => return FLEXDAE_NO_STABLE_INVERSION,
             },

@@ -2,8 +2,8 @@
 
 use crate::robot::resolve;
 use flexdae_inversion::{
-    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, SampledReference, order_grows_modes, resolved_order, run_preview,
-    solve_noncausal_falling_back,
+    A_STABLE_ORDER, NoncausalError, NoncausalOptions, PreviewRun, PreviewRunError, SampledReference, default_order, order_grows_modes, resolved_order,
+    run_preview, solve_noncausal_falling_back,
 };
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
@@ -456,9 +456,9 @@ fn check_decoupling<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, x
     }
 }
 
-/// The BDF order of stable inversion: the one asked for, or 4 unless it
-/// makes a decaying internal mode grow at the start (then 2), with a note
-/// saying why.
+/// The BDF order of stable inversion: the one asked for, or
+/// [`default_order`]'s unless it makes a decaying internal mode grow at the
+/// start (then 2), with a note saying why.
 fn stable_inversion_order<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     request: &Request<'_>,
@@ -467,13 +467,9 @@ fn stable_inversion_order<const N: usize, const M: usize, R: Model<N, M>>(
     if let Some(order) = request.order {
         return Ok((order, String::new()));
     }
-    let (order, passed_over) = resolved_order(robot, request.h, DEFAULT_INVERSION_ORDER, x0).map_err(|e| format!("{}: {e}", request.reference.display()))?;
+    let (order, passed_over) = resolved_order(robot, request.h, default_order(request.h), x0).map_err(|e| format!("{}: {e}", request.reference.display()))?;
     Ok((order, passed_over.map_or_else(String::new, |e| format!("{e}; so BDF {order}: "))))
 }
-
-/// The BDF order of `--noncausal` and `--preview` when none is given (the
-/// accurate one of the causal demo), if it resolves the internal dynamics.
-const DEFAULT_INVERSION_ORDER: usize = 4;
 
 /// `flexdae ffw --noncausal`: the whole window at once.
 fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(

@@ -39,8 +39,8 @@ enum Command {
         /// Sample time, s.
         #[arg(long)]
         h: f64,
-        /// BDF order, 1 to 6 (default: 1; with --noncausal or --preview 4, or 2 where 4 would
-        /// make a decaying internal mode grow or miss an unstable zero).
+        /// BDF order, 1 to 6 (default: 1; with --noncausal or --preview 4, 3 below h = 0.24 ms,
+        /// or 2 where that would make a decaying internal mode grow or miss an unstable zero).
         #[arg(long)]
         order: Option<usize>,
         /// How the BDF history starts: the robot at rest before t_0, or order ramp-up.

@@ -380,6 +380,22 @@ pub fn order_grows_modes<R: Model<N, M>, const N: usize, const M: usize>(robot: 
 /// The highest A-stable BDF order.
 pub const A_STABLE_ORDER: usize = 2;
 
+/// The BDF order of stable inversion when none is asked for, at sample time
+/// `h` (before [`resolved_order`] checks it against the internal dynamics):
+/// 4, the accurate one of the causal demo, from [`FOURTH_ORDER_FROM`] up; 3
+/// below, where BDF 4's torque shows the rounding of the reference and of
+/// the preview's own sums, `(10.7 / h)^4` amplified, and the truncation error
+/// is small anyway. On spatial3r's 20 mm move at 0.125 ms the torque's
+/// second differences are 1.0e-3 (noncausal) and 2.4e-3 (preview) of the
+/// peak at BDF 4, 2.7e-4 and 7.6e-4 at BDF 3.
+pub fn default_order(h: f64) -> usize {
+    if h >= FOURTH_ORDER_FROM { 4 } else { 3 }
+}
+
+/// The smallest sample time with BDF 4 by default ([`default_order`]): at
+/// 0.25 ms its torque is smooth (1.0e-4 and 3.5e-4 on that move).
+pub const FOURTH_ORDER_FROM: f64 = 2.4e-4;
+
 /// The stable-inversion feedforward of the reference `z[k] = Z(k h)`, `k =
 /// 0..`, for a robot resting before and after it (its rest states on the
 /// branch of `guess`), with BDF order `order`.

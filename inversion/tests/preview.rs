@@ -3,7 +3,7 @@
 
 mod support;
 
-use flexdae_inversion::{NoncausalOptions, Preview, solve_noncausal};
+use flexdae_inversion::{NoncausalOptions, Preview, default_order, solve_noncausal};
 use flexdae_model::Model;
 use flexdae_sim::profile::{Motion, PolynomialStep};
 use flexdae_spatial3r::Spatial3r;
@@ -110,7 +110,9 @@ fn a_failed_preview_step_changes_nothing() {
 /// positions 2.6e-4, 1.4e-4 and 9.1e-4 at 0.5, 0.25 and 0.125 ms (1.3e-2 at
 /// 0.25 ms with absolute positions in the step; 1.4e-3 at 0.125 ms with the
 /// drive error taken whole); at 0.125 ms from the moves
-/// ([`Preview::step_by`]), which carry no positions' rounding, 2.0e-4.
+/// ([`Preview::step_by`]), which carry no positions' rounding, 2.0e-4, and
+/// at the default order there, BDF 3 ([`default_order`]), 7.6e-4 (BDF 4:
+/// 2.4e-3).
 #[test]
 fn the_preview_torque_is_smooth() {
     use flexdae_inversion::run_preview;
@@ -133,11 +135,13 @@ fn the_preview_torque_is_smooth() {
     let step = PolynomialStep::new(0.02, 0.2, 6);
     let z0 = at(0.0);
     let x0 = initial_state_at_rest(&robot, &z0, &guess).unwrap();
-    let p = Preview::new(robot.clone(), h, 2, x0, z0, 0.0, None).unwrap().preview();
-    let mut solver = Preview::new(robot.clone(), h, 2, x0, z0, -(p as f64) * h, Some(p)).unwrap();
-    let u: Vec<SVector<f64, 3>> =
-        (1..=((0.3 / h) as usize) + 2 * p).map(|k| solver.step_by(&(Vector3::new(0.0, 1.0, 0.5) * step.sample_move(k - 1, h))).unwrap().u).collect();
-    let rough = roughness(&u);
-    println!("h = {h}, from moves: second differences {rough:.3e} of the peak");
-    assert!(rough < 1e-3, "h = {h}: second differences {rough:.3e} of the peak");
+    for order in [2, default_order(h)] {
+        let p = Preview::new(robot.clone(), h, order, x0, z0, 0.0, None).unwrap().preview();
+        let mut solver = Preview::new(robot.clone(), h, order, x0, z0, -(p as f64) * h, Some(p)).unwrap();
+        let u: Vec<SVector<f64, 3>> =
+            (1..=((0.3 / h) as usize) + 2 * p).map(|k| solver.step_by(&(Vector3::new(0.0, 1.0, 0.5) * step.sample_move(k - 1, h))).unwrap().u).collect();
+        let rough = roughness(&u);
+        println!("h = {h}, BDF {order}, from moves: second differences {rough:.3e} of the peak");
+        assert!(rough < 1e-3, "h = {h}, BDF {order}: second differences {rough:.3e} of the peak");
+    }
 }

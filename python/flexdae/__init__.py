@@ -65,9 +65,9 @@ class Robot(_NativeRobot):
         row and output the tool's static deflection under the elastic forces
         the step leaves unbalanced, its own check (the closed-loop path error
         was one to four times its largest; NaN where the arm's stiffness at
-        rest is singular). Those two default to BDF 4, or 2
-        where 4 would make a decaying internal mode grow or miss an unstable
-        zero. A reference that
+        rest is singular). Those two default to BDF 4 (3 below h = 0.24 ms),
+        or 2 where that would make a decaying internal mode grow or miss an
+        unstable zero. A reference that
         jumps or kinks (its fourth difference far above the rest of the path)
         is refused with the rows named, unless ``allow_rough``. With
         ``reference_origin`` (one value per output) the rows of ``z`` are

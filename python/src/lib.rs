@@ -5,7 +5,7 @@
 //! `FlexdaeError` with the command line's messages.
 
 use flexdae::robot::{Resolved, resolve};
-use flexdae_inversion::{NoncausalOptions, PreviewRunError, SampledReference, resolved_order, run_preview, solve_noncausal_falling_back};
+use flexdae_inversion::{NoncausalOptions, PreviewRunError, SampledReference, default_order, resolved_order, run_preview, solve_noncausal_falling_back};
 use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::identification::{IdentifyOptions, MotorData, identify};
@@ -166,10 +166,10 @@ impl RobotVisitor for Feedforward {
         let origin = flexdae::ffw::reference_origin(self.reference_origin.as_deref(), R::INFO.outputs, "reference_origin")?;
         let reference = SampledReference { origin, offsets: &z };
         let (x0, _) = flexdae::ffw::rest_state(&robot, &(origin + z[0]), &self.guess)?;
-        // stable inversion: BDF 4 unless it makes a decaying internal mode grow (then 2)
+        // stable inversion: BDF 4 (3 at small h) unless it makes a decaying internal mode grow (then 2)
         let inversion_order = || match self.order {
             Some(order) => Ok(order),
-            None => resolved_order(&robot, self.h, 4, &x0).map(|(order, _)| order).map_err(|e| e.to_string()),
+            None => resolved_order(&robot, self.h, default_order(self.h), &x0).map(|(order, _)| order).map_err(|e| e.to_string()),
         };
         match (self.noncausal, self.preview) {
             (Some(options), _) => {
@@ -338,8 +338,9 @@ impl Robot {
     /// inversion over the whole path with `noncausal`, or the controller's
     /// preview solver with `preview` (look-ahead `preview_time`, s; default
     /// from the unstable zeros; also `unbalanced_deflection`, its own check:
-    /// `PreviewSample::unbalanced_deflection`); these two default to BDF 4, or 2 where 4
-    /// would make a decaying internal mode grow or miss an unstable zero. A
+    /// `PreviewSample::unbalanced_deflection`); these two default to BDF 4 (3
+    /// below h = 0.24 ms), or 2 where that would make a decaying internal
+    /// mode grow or miss an unstable zero. A
     /// reference that jumps or kinks is refused unless `allow_rough`. With
     /// `reference_origin` the rows are offsets from that output.
     #[pyo3(signature = (z, h, order = None, guess = None, noncausal = false, pre_actuation = None, post_actuation = None, preview = false, preview_time = None, allow_rough = false, reference_origin = None))]
