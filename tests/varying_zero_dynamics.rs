@@ -5,9 +5,9 @@
 //! start) meets its mirror at the origin and turns into an undamped pair
 //! (`flexdae analyze`: +17.8 1/s at -0.7 rad, +10.8 at -0.75, -0.0 +- 7.5i
 //! at -0.8). Neither the noncausal window, whose split into a stable
-//! and an unstable part is the ends', nor the preview solver, which keeps the
-//! start's linearisation, can follow it; both say why, as the noncausal
-//! solve does when the ends differ.
+//! and an unstable part is the ends', nor the preview solver, which pins as
+//! many unstable roots over its look-ahead as the start has, can follow it;
+//! both say why, as the noncausal solve does when the ends differ.
 
 use flexdae_inversion::{NoncausalError, NoncausalOptions, PathCause, PreviewRunError, run_preview, solve_noncausal};
 use flexdae_model::Model;
@@ -83,11 +83,13 @@ fn different_counts_at_the_ends_name_where_the_count_changes() {
     assert!(error.to_string().contains("a rest-to-rest stable inversion does not exist"), "{error}");
 }
 
-/// The preview solver's step fails on the way out, when its look-ahead
-/// (P = 415 samples for the +67 1/s zero) reaches the configurations where
-/// the zero is lost: the message gives the unstable pole at the start and
-/// none at rest at the newest reference sample the step was given (checked
-/// here independently at that sample).
+/// The preview solver's step fails when its look-ahead (P = 415 samples for
+/// the +67 1/s zero) reaches the configurations where the zero is lost,
+/// before the tool moves (its linearisation along the look-ahead fails
+/// there; with the start's alone it went on to t = 0.05 s): the message
+/// gives the unstable pole at the start and none at rest at the newest
+/// reference sample the step was given (checked here independently at that
+/// sample).
 #[test]
 fn a_failed_preview_step_names_the_zero_dynamics_its_look_ahead_reached() {
     let robot = Spatial3r::nominal();
@@ -96,7 +98,8 @@ fn a_failed_preview_step_names_the_zero_dynamics_its_look_ahead_reached() {
     let Err(PreviewRunError::Step { partial, error }) = run_preview(&robot, H, 4, &z, &x0, None) else { panic!("the preview was expected to fail") };
     let message = flexdae::ffw::preview_failure(&robot, &x0, (&z, H), &partial, &error);
     println!("{message}");
-    let newest = (partial.t.last().unwrap() / H).round() as usize + 1 + partial.preview;
+    // the failed step's sample is one past the last solved (which may lie before 0)
+    let newest = ((partial.t.last().unwrap() / H).round() + 1.0 + partial.preview as f64) as usize;
     let ahead = initial_state_at_rest(&robot, &z[newest], &arm_at(elbow(newest as f64 * H))).unwrap();
     let unstable = |x| zero_dynamics(&robot, x, &SVector::zeros()).unwrap().into_iter().filter(|p| p.re > 0.0).collect::<Vec<_>>();
     let (start, there) = (unstable(&x0), unstable(&ahead));
@@ -154,4 +157,32 @@ fn a_path_near_a_singular_configuration_is_named_with_its_fast_motor() {
     let NoncausalError::AlongPath { t, cause: PathCause::FastMotion { motor: 0, speed, ratio } } = &error else { panic!("{error}") };
     // 13 times measured, against the detector's threshold of 10
     assert!((0.7..0.85).contains(t) && *speed > 30.0 && *ratio > 11.0, "{error}");
+}
+
+/// The preview follows the arm's linearisation along the path. On this
+/// 50 mm industrial6 circle (axes at -0.34, 0.87, 0.87, 0.98, -0.73, 0.69
+/// rad, from a sweep of random circles; unstable pair of 576 1/s at the
+/// start) the preview that kept the start's linearisation let its motion run
+/// away and stopped at t = 0.76 s; along the path its torque stays within
+/// some 1 N m of the offline solution's (measured 1.0 N m of 6637 N m), and
+/// under the motor PID (`flexdae demo-industrial`) it tracks to 3e-6 mm.
+#[test]
+fn the_preview_follows_an_industrial_circle_whose_configuration_moves_far() {
+    use flexdae_industrial6::Industrial6;
+    use flexdae_sim::inversion_experiment::{InversionExperiment, setup};
+    use flexdae_sim::run::sample_outputs;
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/industrial.yaml");
+    let mut experiment = InversionExperiment::load(&file).unwrap();
+    experiment.initial_configuration = vec![-0.34, 0.0, 0.0, 0.87, 0.0, 0.0, 0.87, 0.0, 0.0, 0.98, -0.73, 0.69];
+    let robot = Industrial6::nominal();
+    let (guess, path, map) = setup(&experiment, &robot).unwrap();
+    let h = experiment.h;
+    let z = sample_outputs(&path, &map, h, ((path.duration() + experiment.settle_time) / h).ceil() as usize);
+    let offline = solve_noncausal(&robot, h, 4, &z, &guess, &NoncausalOptions::default()).unwrap();
+    let preview = run_preview(&robot, h, 4, &z, &offline.states[0], None).unwrap_or_else(|e| panic!("{e}"));
+    let at = |t: f64| offline.t.iter().position(|s| (s - t).abs() < 0.25 * h);
+    let worst = preview.t.iter().zip(&preview.u).filter_map(|(t, u)| Some((u - offline.u[at(*t)?]).amax())).fold(0.0, f64::max);
+    let peak = offline.u.iter().map(|u| u.amax()).fold(0.0, f64::max);
+    println!("preview {} samples: torque within {worst:.3} N m of the offline solution's (peak {peak:.0} N m)", preview.preview);
+    assert!(worst < 5.0, "{worst} N m");
 }

@@ -318,7 +318,8 @@ pub fn closest_to_singular_decoupling<const N: usize, const M: usize, R: Model<N
 /// as a message: the `error`, and the unstable zero-dynamics poles at the
 /// start `x0` and at rest at the newest reference sample the failed step was
 /// given (`P` samples ahead of the last one solved, of `partial`): the
-/// preview solver keeps the start's linearisation over its whole look-ahead.
+/// preview solver pins as many unstable roots over its look-ahead as the
+/// start has.
 pub fn preview_failure<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
     x0: &State<N, M>,
@@ -341,7 +342,7 @@ pub fn preview_failure<const N: usize, const M: usize, R: Model<N, M>>(
     let ahead = initial_state_at_rest(robot, &z[newest], &last.q_a).ok();
     match (unstable(x0), ahead.as_ref().and_then(unstable)) {
         (Some(start), Some(there)) => format!(
-            "preview: {error}; it keeps the start's linearisation over its look-ahead of {} samples: unstable zero-dynamics \
+            "preview: {error}; its look-ahead of {} samples pins as many unstable roots as the start has: unstable zero-dynamics \
              poles [{start}] 1/s at the start, [{there}] 1/s at rest at the newest reference sample it was given (t = {:.4} s)",
             partial.preview,
             newest as f64 * h
@@ -595,17 +596,15 @@ fn deflection_note<const M: usize>(t: &[f64], deflections: &[Option<SVector<f64,
     if angle_output.contains(&true) {
         let _ = write!(note, " and {:.4} mrad (t = {t_angle:.4} s)", angle * 1e3);
     }
-    note.push_str(": expect a path error of one to four times that");
+    note.push_str(": expect a path error of up to about that");
     let largest = position.max(angle);
     if largest <= PREVIEW_DEFLECTION_WARNING {
         return (note, String::new());
     }
     let warning = format!(
-        "\nwarning: the preview may miss the path by some {:.4} to {:.4} mm or mrad (its unbalanced elastic forces' static \
-         deflection is above {:.2}): its look-ahead or the start's linearisation falls short on this path; --noncausal solves \
-         the whole path exactly",
+        "\nwarning: the preview may miss the path by up to about {:.4} mm or mrad (its unbalanced elastic forces' static \
+         deflection is above {:.2}): its look-ahead falls short on this path; --noncausal solves the whole path exactly",
         largest * 1e3,
-        4.0 * largest * 1e3,
         PREVIEW_DEFLECTION_WARNING * 1e3
     );
     (note, warning)

@@ -248,7 +248,7 @@ fn noncausal_inverts_a_non_minimum_phase_move() {
     assert!(message.contains("from t = -0.0200 s (preview 40 samples") && message.contains("step time median"), "{message}");
     // so short a look-ahead misses the path, and the preview says so
     assert!(
-        message.contains("unbalanced elastic forces would deflect the tool statically by up to 0.4") && message.contains("warning: the preview may miss"),
+        message.contains("unbalanced elastic forces would deflect the tool statically by up to 0.06") && message.contains("warning: the preview may miss"),
         "{message}"
     );
     let rows = std::fs::read_to_string(dir.join("out.csv")).unwrap().lines().count() - 1;

@@ -100,12 +100,6 @@ pub(crate) struct RestBoundary<const N: usize> {
     pub q_rest: SVector<f64, N>,
     /// Orthonormal basis of the null space of `dGamma/dq_a` (`N x f`).
     pub basis: DMatrix<f64>,
-    /// `R_i = E B_i T`, `i = 0..2k`: `sum_i R_i eta_{n-i} = -sum_i G_i dz_{n-i}`.
-    pub recurrence: Vec<DMatrix<f64>>,
-    /// `G_i = E B_i C^+`: how the reference's deviation from rest drives it.
-    pub reference_input: Vec<DMatrix<f64>>,
-    /// The companion matrix of the recurrence (`2k f` square).
-    pub phi: DMatrix<f64>,
     /// Rows that vanish on the unstable subspace: `rows X = 0` pins the stable part
     /// of the stacked history `X = [eta_n; eta_n-1; ..; eta_n-2k+1]`.
     pub stable_rows: DMatrix<f64>,
@@ -192,8 +186,6 @@ fn row_basis(p: &DMatrix<f64>) -> DMatrix<f64> {
 /// its split, and alone what follows the roots along a path.
 pub(crate) struct Recurrence {
     basis: DMatrix<f64>,
-    recurrence: Vec<DMatrix<f64>>,
-    reference_input: Vec<DMatrix<f64>>,
     phi: DMatrix<f64>,
 }
 
@@ -209,20 +201,18 @@ impl Recurrence {
     ) -> Result<Self, BoundaryError> {
         let (free, depth) = (N - M, beta.len() - 1);
         if free == 0 {
-            return Ok(Self { basis: DMatrix::zeros(N, 0), recurrence: Vec::new(), reference_input: Vec::new(), phi: DMatrix::zeros(0, 0) });
+            return Ok(Self { basis: DMatrix::zeros(N, 0), phi: DMatrix::zeros(0, 0) });
         }
         let dz_dq_a = robot.output_jacobian(&x.q_a);
         let c = DMatrix::from_fn(M, N, |i, j| dz_dq_a[(i, j)]);
         let basis = null_space(&c, free).ok_or(BoundaryError::OutputRank)?;
         let slopes = Slopes::at(robot, x, &SVector::zeros());
-        // the elastic rows of each B_i, and the reference's way in: dq = T eta + C^+ dz
+        // the elastic rows of each B_i on the internal steps, dq = T eta
         let elastic_rows = |i: usize| {
             let b = slopes.block(beta[i] / (h * h), alpha.get(i).copied().unwrap_or(0.0) / h, i == 0);
             DMatrix::from_fn(free, N, |r, col| b[(roles.elastic()[r], col)])
         };
-        let c_plus = c.transpose() * (&c * c.transpose()).try_inverse().ok_or(BoundaryError::OutputRank)?;
         let recurrence: Vec<DMatrix<f64>> = (0..=depth).map(|i| elastic_rows(i) * &basis).collect();
-        let reference_input: Vec<DMatrix<f64>> = (0..=depth).map(|i| elastic_rows(i) * &c_plus).collect();
         let lead = recurrence[0].clone().lu();
         let dim = depth * free;
         let mut phi = DMatrix::zeros(dim, dim);
@@ -233,7 +223,7 @@ impl Recurrence {
         for r in free..dim {
             phi[(r, r - free)] = 1.0;
         }
-        Ok(Self { basis, recurrence, reference_input, phi })
+        Ok(Self { basis, phi })
     }
 
     /// Its roots outside the unit circle, nearest it first, each with the
@@ -272,9 +262,8 @@ impl<const N: usize> RestBoundary<N> {
     ) -> Result<Self, BoundaryError> {
         let recurrence = Recurrence::at_rest(robot, roles, x, h, alpha, beta)?;
         let Roots { unstable_rates, stable_rates, damped_zeros } = recurrence.roots(h, alpha)?;
-        let Recurrence { basis, recurrence, reference_input, phi } = recurrence;
-        let (stable_rows, unstable_rows) = split_rows(&phi)?;
-        Ok(Self { q_rest: x.q_a, basis, recurrence, reference_input, phi, stable_rows, unstable_rows, unstable_rates, stable_rates, damped_zeros })
+        let (stable_rows, unstable_rows) = split_rows(&recurrence.phi)?;
+        Ok(Self { q_rest: x.q_a, basis: recurrence.basis, stable_rows, unstable_rows, unstable_rates, stable_rates, damped_zeros })
     }
 
     /// Number of unstable roots.
@@ -457,8 +446,8 @@ mod tests {
         for order in [1, 2, 4] {
             let (alpha, beta) = crate::weights(order);
             let h = 0.0005;
-            let rest = RestBoundary::at_rest(&robot, &roles, &x, h, &alpha, &beta).unwrap();
-            let roots = nalgebra::Schur::new(rest.phi.clone()).complex_eigenvalues();
+            let recurrence = Recurrence::at_rest(&robot, &roles, &x, h, &alpha, &beta).unwrap();
+            let roots = nalgebra::Schur::new(recurrence.phi.clone()).complex_eigenvalues();
             assert_eq!(roots.len(), order * poles.len());
             for zeta in roots.iter() {
                 let s = continuous_eigenvalue(*zeta, &alpha, h);

@@ -21,6 +21,7 @@
 pub mod banded;
 pub mod boundary;
 mod horizon;
+mod lookahead;
 pub mod preview;
 
 use boundary::{BoundaryError, RestBoundary};

@@ -3,22 +3,22 @@
 //! inversion, on the BDF equations).
 //!
 //! Each sample is one causal BDF step, except that the part of the internal
-//! dynamics that grows is not integrated forward but set from the future: its
-//! coordinates `xi = W_u X` (the unstable left eigenspace of the recurrence at
-//! the start rest state, on the stacked history `X`) obey `xi_n = Lambda
-//! xi_{n-1} + b_n` with `b_n` linear in the reference, so the bounded
-//! solution is `xi_n = -sum_{j >= 1} Lambda^-j b_{n+j}`, here summed over the
-//! `P` samples of preview (an error of order `|Lambda|^-P`). The step keeps
-//! the outputs exact, imposes `xi_n`, and of the elastic rows keeps the
-//! `f - n_u` combinations that do not fight it. A minimum-phase robot has no
-//! `xi`: its preview step is the causal one.
+//! dynamics that grows is not integrated forward but set from the future:
+//! the relation its coordinates obey on the last `2k` samples
+//! ([`crate::lookahead`]) is swept back each step from the newest reference
+//! sample through the arm's linearisation at every sample ahead (an error of
+//! order `|Lambda|^-P` from the reference held beyond them). The step keeps
+//! the outputs exact, imposes the relation, and of the elastic rows keeps
+//! the `f - n_u` combinations that do not fight it. A minimum-phase robot
+//! has no unstable part: its preview step is the causal one.
 
 use crate::boundary::{BoundaryError, RestBoundary};
+use crate::lookahead::{Lookahead, RestModel, balanced_positions, orthogonal_complement};
 use crate::{constant_motor_slopes, motor_positions, weights};
 use flexdae_model::{Model, State, Trig, TrigStep, two_sum_vector};
 use flexdae_solver::linalg::Lu;
 use flexdae_solver::{RowRoles, StepError};
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 use std::fmt;
 
 /// Why a preview solver could not be built.
@@ -57,24 +57,15 @@ pub struct PreviewSample<const N: usize, const M: usize> {
     /// Newton iterations of the step.
     pub iterations: usize,
     /// The tool's static deflection (per output, m or rad) under the elastic
-    /// forces the step leaves unbalanced: it imposes the unstable coordinates
-    /// from the start's linearisation instead of as many elastic rows. A
-    /// check of the preview against the robot's own dynamics: the closed-loop
-    /// path error was 0.9 to 1.5 times its largest on spatial3r's 20 mm move
-    /// (previews of 5 to 161 samples, errors of 7.8 to 0.068 mm) and 1.3 to
-    /// 4.3 times on 24 random configurations of industrial6's circle (0.0026
-    /// to 0.23 mm). `None` where the arm's stiffness at rest is singular.
+    /// forces the step leaves unbalanced: it imposes the unstable
+    /// coordinates' relation from the linearised look-ahead instead of as
+    /// many elastic rows. A check of the preview against the robot's own
+    /// dynamics: the closed-loop path error was 0.63 to 0.88 times its
+    /// largest on spatial3r's 20 mm move (previews of 5 to 161 samples,
+    /// errors of 1.03 to 0.0024 mm). `None` where the arm's stiffness at rest
+    /// is singular.
     pub unbalanced_deflection: Option<SVector<f64, M>>,
 }
-
-/// The time the drive error is averaged over (each step takes `h /` this of
-/// the new one, all of it from 0.5 ms up). It is a difference of nearly equal
-/// terms, and the preview sums it over the samples ahead, some `1 / (rate h)`
-/// times: at 0.125 ms taken whole, its rounding left the torque's second
-/// differences at 1.6e-3 of the peak on spatial3r's 20 mm move given as moves,
-/// averaged 2.0e-4, and the preview's distance from the offline solution
-/// does not change at 0.5 ms.
-const DRIVE_ERROR_TIME: f64 = 0.5e-3;
 
 /// Drop the oldest entry of a window and append `value`.
 fn push<T: Copy>(window: &mut [T], value: T) {
@@ -84,11 +75,16 @@ fn push<T: Copy>(window: &mut [T], value: T) {
     }
 }
 
-/// `out += block * vector` (no allocation).
-fn accumulate(out: &mut [f64], block: &DMatrix<f64>, vector: &[f64]) {
-    for (r, slot) in out.iter_mut().enumerate() {
-        *slot += (0..block.ncols()).map(|c| block[(r, c)] * vector[c]).sum::<f64>();
-    }
+/// What one step imposes besides its outputs: of the elastic rows the
+/// combinations that do not fight the unstable coordinates (the first `f -
+/// n_u` rows of `kept`, on the scaled rows), and the unstable coordinates'
+/// relation at the sample (`current` on its positions less the origin, the
+/// first `n_u` rows, equal to `target`).
+#[derive(Debug, Clone, Copy)]
+struct StepCoupling<const N: usize> {
+    kept: SMatrix<f64, N, N>,
+    current: SMatrix<f64, N, N>,
+    target: SVector<f64, N>,
 }
 
 /// The preview feedforward of a robot that starts at rest. Construct once,
@@ -102,6 +98,8 @@ pub struct Preview<R, const N: usize, const M: usize> {
     h: f64,
     alpha: Vec<f64>,
     beta: Vec<f64>,
+    /// `alpha / h` and `beta / h^2`.
+    rates: (Vec<f64>, Vec<f64>),
     /// `alpha` and `beta` on the moves ([`crate::move_weights`]).
     move_alpha: Vec<f64>,
     move_beta: Vec<f64>,
@@ -118,13 +116,16 @@ pub struct Preview<R, const N: usize, const M: usize> {
     unbalance_gain: Option<SMatrix<f64, M, N>>,
     /// [`PreviewSample::unbalanced_deflection`] of the last solved sample.
     last_deflection: Option<SVector<f64, M>>,
-    /// The constant matrices from the rest linearisation.
-    coupling: UnstableCoupling,
-    /// `xi` of the last solved sample.
-    xi: Vec<f64>,
-    /// The drive the linearisation misses (`b` of the nonlinear dynamics less
-    /// the linear one), from the last sample, taken as constant over the preview.
-    drive_error: Vec<f64>,
+    /// Unstable roots at the start (`n_u`).
+    unstable: usize,
+    /// The models of reference samples `n + 1 .. n + P` and the unstable
+    /// coordinates' relation over them ([`crate::lookahead`]); `None` without
+    /// unstable roots.
+    lookahead: Option<Lookahead<N>>,
+    /// The factored matrix of the newest sample's rest solve.
+    rest_matrix: Option<Lu<N>>,
+    /// The newest `2k` models' rest positions (less the origin), oldest first.
+    rest_path: Vec<SVector<f64, N>>,
     /// Positions less rest of samples `n - 2k .. n`, oldest first, and what
     /// the newest leaves out (to twice the working precision).
     deviation: Vec<SVector<f64, N>>,
@@ -141,14 +142,11 @@ pub struct Preview<R, const N: usize, const M: usize> {
     /// Motor positions and speeds of samples `n - k .. n`, oldest first.
     q_m: Vec<SVector<f64, M>>,
     v_m: Vec<SVector<f64, M>>,
-    /// Reference deviations `dz` of samples `n - 2k .. n + P`, oldest first.
+    /// Reference deviations `dz` of samples `n .. n + P`, oldest first.
     dz: Vec<SVector<f64, M>>,
     /// The reference's moves into samples `n .. n + P`, oldest first: the
     /// tool's moves the steps meet, as given ([`Preview::step_by`]).
     reference_moves: Vec<SVector<f64, M>>,
-    /// `b` of samples `n + 1 .. n + P`, oldest first (`n_u` each).
-    b: Vec<Vec<f64>>,
-    scratch: Vec<f64>,
     t: f64,
 }
 
@@ -176,7 +174,13 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let depth = beta.len() - 1;
         let lead = rest_lead(&robot, &x0, &z0, alpha[0] / h, beta[0] / (h * h));
         let scales = SVector::from_fn(|r, _| if r < N - M { lead.row(roles.elastic()[r]).amax().max(f64::MIN_POSITIVE) } else { 1.0 });
-        let linear = UnstableCoupling::of(&rest, &scales, depth, preview)?;
+        let unstable = if preview == 0 { 0 } else { rest.unstable() };
+        let still = SVector::zeros();
+        let start_model = RestModel::at(&robot, &roles, &x0.q_a, (&x0.q_a, &still), (&still, &still), (h, alpha[0], beta[0]))
+            .ok_or(PreviewError::Boundary(BoundaryError::Decoupling))?
+            .0;
+        let rates: (Vec<f64>, Vec<f64>) = (alpha.iter().map(|a| a / h).collect(), beta.iter().map(|b| b / (h * h)).collect());
+        let lookahead = (unstable > 0).then(|| Lookahead::new(start_model, &pinned_rows(&rest, unstable, depth), (unstable, depth), preview, rates.clone()));
         let motor_slopes = constant_motor_slopes(&robot, &x0, alpha[0] / h);
         let unbalance_gain = unbalance_gain(&robot, &roles, &x0, &z0, &scales);
         let start_offset = roles.wrapped(robot.output(&x0.q_a) - z0);
@@ -184,6 +188,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             robot,
             roles,
             h,
+            rates,
             move_alpha: crate::move_weights(&alpha),
             move_beta: crate::move_weights(&beta),
             alpha,
@@ -195,9 +200,10 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             motor_slopes,
             last_deflection: unbalance_gain.map(|_| SVector::zeros()),
             unbalance_gain,
-            coupling: linear,
-            xi: vec![0.0; rest.unstable()],
-            drive_error: vec![0.0; rest.unstable()],
+            unstable,
+            lookahead,
+            rest_matrix: None,
+            rest_path: vec![SVector::zeros(); depth],
             deviation: vec![SVector::zeros(); depth + 1],
             deviation_low: SVector::zeros(),
             moves: vec![SVector::zeros(); depth + 1],
@@ -205,10 +211,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             miss: SVector::zeros(),
             q_m: vec![x0.q_m; order + 1],
             v_m: vec![SVector::zeros(); order + 1],
-            dz: vec![SVector::zeros(); depth + preview + 1],
+            dz: vec![SVector::zeros(); preview + 1],
             reference_moves: vec![SVector::zeros(); preview + 1],
-            b: vec![vec![0.0; rest.unstable()]; preview],
-            scratch: vec![0.0; rest.unstable()],
             t: t0,
         })
     }
@@ -256,15 +260,28 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// rest `P` samples after it, a move of `move_ahead` into that sample.
     fn advance(&mut self, dz_ahead: &SVector<f64, M>, move_ahead: &SVector<f64, M>) -> Result<PreviewSample<N, M>, StepError> {
         let t = self.t + self.h;
-        self.drive_of(dz_ahead);
-        let (target, xi) = self.unstable_target();
-        let depth = self.beta.len() - 1;
-        let (dz_next, move_next) = if self.preview == 0 { (*dz_ahead, *move_ahead) } else { (self.dz[depth + 1], self.reference_moves[1]) };
+        let newest = match self.lookahead.as_ref() {
+            Some(lookahead) => Some(self.newest_model(lookahead.model(self.preview - 1), dz_ahead, t)?),
+            None => None,
+        };
+        let coupling = match &newest {
+            Some((model, _)) => self.coupling(model),
+            None => None,
+        };
+
+        let (dz_next, move_next) = if self.preview == 0 { (*dz_ahead, *move_ahead) } else { (self.dz[1], self.reference_moves[1]) };
         let z_next = self.z_rest + dz_next;
         let tool_move = move_next - self.miss * flexdae_solver::MISS_FEEDBACK;
-        let solved = self.positions(&z_next, &tool_move, &target, t)?;
+        let solved = self.positions(&z_next, &tool_move, coupling.as_ref(), t)?;
         let (x, u) = self.motors(&solved, &z_next, t)?;
         // commit: every window moves on by one sample
+        if let Some((model, lu)) = newest {
+            self.rest_matrix = Some(lu);
+            push(&mut self.rest_path, model.still);
+            if let Some(lookahead) = self.lookahead.as_mut() {
+                lookahead.commit(model);
+            }
+        }
         let newest = self.deviation[self.deviation.len() - 1];
         let (deviation, low) = two_sum_vector(&newest, &(self.deviation_low + solved.arm_move));
         push(&mut self.deviation, deviation);
@@ -275,80 +292,63 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         push(&mut self.v_m, x.v_m);
         push(&mut self.dz, *dz_ahead);
         push(&mut self.reference_moves, *move_ahead);
-        self.learn_drive_error(&xi, &solved.elastic);
-        if !self.b.is_empty() {
-            self.b.rotate_left(1);
-            let last = self.b.len() - 1;
-            self.b[last].copy_from_slice(&self.scratch);
-        }
         self.t = t;
         self.last_deflection = self.unbalance_gain.map(|gain| gain * SVector::<f64, N>::from_column_slice(&solved.elastic));
         Ok(PreviewSample { t, u, state: x, iterations: solved.iterations, unbalanced_deflection: self.last_deflection })
     }
 
-    /// After a step that imposed `xi`: the drive the dynamics really had, `xi
-    /// - gap - Lambda xi_prev`, against the linear `b` of that sample,
-    /// averaged over [`DRIVE_ERROR_TIME`].
-    fn learn_drive_error(&mut self, xi: &[f64; N], elastic: &[f64; N]) {
-        let n_u = self.xi.len();
-        if n_u == 0 || self.b.is_empty() {
-            return;
-        }
-        let share = (self.h / DRIVE_ERROR_TIME).min(1.0);
-        let mut gap = [0.0; N];
-        accumulate(&mut gap[..n_u], &self.coupling.correction, &elastic[..N - M]);
-        let mut carried = [0.0; N];
-        accumulate(&mut carried[..n_u], &self.coupling.lambda, &self.xi);
-        for r in 0..n_u {
-            self.drive_error[r] += share * (xi[r] - gap[r] - carried[r] - self.b[0][r] - self.drive_error[r]);
-        }
-        self.xi.copy_from_slice(&xi[..n_u]);
+    /// The model at the newest reference sample (`P` after the step's, at
+    /// `t`, whose time its errors carry): the arm at rest there (started from
+    /// the one before), then deflected by the rest path's inertia, where it
+    /// is linearised.
+    fn newest_model(&self, before: &RestModel<N>, dz_ahead: &SVector<f64, M>, t: f64) -> Result<(RestModel<N>, Lu<N>), StepError> {
+        let unsolved = StepError::NotConverged { t, iterations: crate::lookahead::REST_ITERATIONS, residual: f64::NAN };
+        let (z, q_m, still) = (self.z_rest + dz_ahead, self.q_m[self.q_m.len() - 1], SVector::zeros());
+        let kept = self.rest_matrix.as_ref();
+        let (rest, lu) = balanced_positions(&self.robot, &self.roles, (&(self.q_rest + before.still), kept), &q_m, &z, (&still, &still)).ok_or(unsolved)?;
+        let deviation = rest - self.q_rest;
+        let len = self.rest_path.len();
+        let at = |i: usize| if i == 0 { deviation } else { self.rest_path[len - i] };
+        // the rest path's speed and acceleration as the steps take them (BDF)
+        let v = (0..self.rates.0.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + at(i) * self.rates.0[i]);
+        let a = (0..self.rates.1.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + at(i) * self.rates.1[i]);
+        // the point needs less: first and second differences, whose weights
+        // carry less of the rest positions' rounding than the BDF's (BDF 4's
+        // reach some 50); from those, the torque's second differences at
+        // 0.125 ms were 1.24e-3 of the peak on spatial3r's move, 9.8e-4 so
+        let h = self.h;
+        let (v_point, a_point) = ((at(0) - at(1)) / h, (at(0) - at(1) * 2.0 + at(2)) / (h * h));
+        let guess = rest + (before.rest - before.still);
+        // near a configuration whose held stiffness vanishes (a zero at the
+        // origin) the inertia's deflection grows without bound: linearised at
+        // rest there
+        let loaded = balanced_positions(&self.robot, &self.roles, (&guess, Some(&lu)), &q_m, &z, (&v_point, &a_point)).map_or(rest, |(q, _)| q);
+        let weights = (self.h, self.alpha[0], self.beta[0]);
+        RestModel::at(&self.robot, &self.roles, &loaded, (&self.q_rest, &deviation), (&v, &a), weights).ok_or(StepError::Singular { t })
     }
 
-    /// `b` of the newest reference sample, into the scratch buffer.
-    fn drive_of(&mut self, dz_ahead: &SVector<f64, M>) {
-        let len = self.dz.len();
-        self.scratch.iter_mut().for_each(|v| *v = 0.0);
-        for (i, h) in self.coupling.drive.iter().enumerate() {
-            let dz = if i == 0 { dz_ahead } else { &self.dz[len - i] };
-            accumulate(&mut self.scratch, h, dz.as_slice());
-        }
-    }
-
-    /// What the next sample's own share of `xi` must be: `-sum_j Lambda^-j
-    /// b_{n+1+j}` over the preview (the newest `b` in the scratch buffer), less
-    /// the share of the samples before it.
-    fn unstable_target(&self) -> ([f64; N], [f64; N]) {
-        let mut target = [0.0; N];
-        let n_u = self.scratch.len();
-        for (j, power) in self.coupling.lambda_powers.iter().enumerate() {
-            // b_{n+2+j}: the kept ones, then the newest
-            let b = if j + 1 < self.b.len() { &self.b[j + 1] } else { &self.scratch };
-            let mut term = [0.0; N];
-            accumulate(&mut term[..n_u], power, b);
-            for r in 0..n_u {
-                target[r] -= term[r];
-            }
-        }
-        let mut missed = [0.0; N];
-        if n_u > 0 {
-            accumulate(&mut missed[..n_u], &self.coupling.preview_sum, &self.drive_error);
-        }
+    /// The next sample's [`StepCoupling`], the relation carried back from
+    /// the `newest` model.
+    fn coupling(&mut self, newest: &RestModel<N>) -> Option<StepCoupling<N>> {
+        let lookahead = self.lookahead.as_mut()?;
+        lookahead.relation(&self.roles, newest);
+        let (n_u, free, len) = (self.unstable, N - M, self.deviation.len());
+        let front = lookahead.model(0);
+        let mut current = SMatrix::<f64, N, N>::zeros();
+        let mut target = SVector::<f64, N>::zeros();
+        let mut fought = [SVector::<f64, N>::zeros(); N];
         for r in 0..n_u {
-            target[r] -= missed[r];
+            let row = SVector::<f64, N>::from_column_slice(lookahead.block(r, 0));
+            current.set_row(r, &row.transpose());
+            // less what the history already holds
+            let history: f64 =
+                (1..lookahead.depth()).map(|i| lookahead.block(r, i).iter().zip(self.deviation[len - i].iter()).map(|(w, d)| w * d).sum::<f64>()).sum();
+            target[r] = lookahead.value()[r] - history;
+            let y = front.gain.tr_mul(&row);
+            fought[r] = SVector::from_fn(|e, _| if e < free { y[e] * self.scales[e] } else { 0.0 });
         }
-        let full = target;
-        // less what the history already holds
-        let len = self.deviation.len();
-        for (i, block) in self.coupling.unstable_of_sample.iter().enumerate().skip(1) {
-            let deviation = self.deviation[len - i];
-            let mut share = [0.0; N];
-            accumulate(&mut share[..n_u], block, deviation.as_slice());
-            for r in 0..n_u {
-                target[r] -= share[r];
-            }
-        }
-        (target, full)
+        let kept = orthogonal_complement(&fought[..n_u], free, free - n_u).map_or(SMatrix::identity(), |basis| basis.transpose());
+        Some(StepCoupling { kept, current, target })
     }
 
     /// The next arm positions as the arm's move from the last sample: the
@@ -356,7 +356,13 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// tool moving by `tool_move`. A simplified Newton: the matrix of the
     /// first iteration is kept while the steps shrink fast, and the later
     /// iterations evaluate only the residual.
-    fn positions(&self, z: &SVector<f64, M>, tool_move: &SVector<f64, M>, target: &[f64; N], t: f64) -> Result<PreviewSolved<N, M>, StepError> {
+    fn positions(
+        &self,
+        z: &SVector<f64, M>,
+        tool_move: &SVector<f64, M>,
+        coupling: Option<&StepCoupling<N>>,
+        t: f64,
+    ) -> Result<PreviewSolved<N, M>, StepError> {
         let h = self.h;
         let sums = self.move_sums();
         let len = self.moves.len();
@@ -383,7 +389,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
                 Some(lu) => (lu, self.robot.newton_residual(&x, &a, z, &trig)),
                 None => {
                     let system = self.robot.newton_system(&x, &a, c_v, c_a, z, &trig);
-                    let matrix = self.iteration_matrix(&system.newton_matrix, &system.dz_dq_a);
+                    let matrix = self.iteration_matrix(&system.newton_matrix, &system.dz_dq_a, coupling);
                     if !matrix.iter().all(|v| v.is_finite()) {
                         return Err(StepError::NotFinite { t, what: "model evaluation" });
                     }
@@ -391,7 +397,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
                 }
             };
             let output_rows = self.robot.output_increment(&from, &trig_from, &step_trig) - tool_move;
-            let f = self.iteration_residual(&r, &output_rows, &arm_move, target);
+            let f = self.iteration_residual(&r, &output_rows, &arm_move, coupling);
             if !f.iter().all(|v| v.is_finite()) {
                 return Err(StepError::NotFinite { t, what: "model evaluation" });
             }
@@ -430,20 +436,29 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     }
 
     /// The rows of the step's Newton iteration: the kept elastic combinations
-    /// (scaled), the unstable coordinates less their target, the output errors.
-    fn iteration_residual(&self, r: &SVector<f64, N>, output_rows: &SVector<f64, M>, arm_move: &SVector<f64, N>, target: &[f64; N]) -> SVector<f64, N> {
-        let (n_u, free) = (self.scratch.len(), N - M);
+    /// (scaled), the unstable coordinates less their target, the output
+    /// errors; without a coupling (no unstable roots) every elastic row.
+    fn iteration_residual(
+        &self,
+        r: &SVector<f64, N>,
+        output_rows: &SVector<f64, M>,
+        arm_move: &SVector<f64, N>,
+        coupling: Option<&StepCoupling<N>>,
+    ) -> SVector<f64, N> {
+        let free = N - M;
         let mut f = SVector::<f64, N>::zeros();
-        for row in 0..free - n_u {
-            for (e, &k) in self.roles.elastic().iter().enumerate() {
-                f[row] += self.coupling.kept[(row, e)] / self.scales[e] * r[k];
-            }
-        }
-        if n_u > 0 {
-            let deviation = self.deviation[self.deviation.len() - 1] + (self.deviation_low + arm_move);
-            let block = &self.coupling.unstable_of_sample[0];
-            for i in 0..n_u {
-                f[free - n_u + i] = (0..N).map(|c| block[(i, c)] * deviation[c]).sum::<f64>() - target[i];
+        let scaled = SVector::<f64, N>::from_fn(|e, _| if e < free { r[self.roles.elastic()[e]] / self.scales[e] } else { 0.0 });
+        match coupling {
+            None => f.rows_mut(0, free).copy_from(&scaled.rows(0, free)),
+            Some(c) => {
+                let n_u = self.unstable;
+                let deviation = self.deviation[self.deviation.len() - 1] + (self.deviation_low + arm_move);
+                for row in 0..free - n_u {
+                    f[row] = c.kept.row(row).transpose().dot(&scaled);
+                }
+                for i in 0..n_u {
+                    f[free - n_u + i] = c.current.row(i).transpose().dot(&deviation) - c.target[i];
+                }
             }
         }
         for i in 0..M {
@@ -453,22 +468,22 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     }
 
     /// The matrix of the step's Newton iteration, row for row as [`Preview::iteration_residual`].
-    fn iteration_matrix(&self, newton_matrix: &SMatrix<f64, N, N>, dz_dq_a: &SMatrix<f64, M, N>) -> SMatrix<f64, N, N> {
-        let (n_u, free) = (self.scratch.len(), N - M);
-        let mut jacobian = SMatrix::<f64, N, N>::zeros();
-        for row in 0..free - n_u {
-            for (e, &k) in self.roles.elastic().iter().enumerate() {
-                let weight = self.coupling.kept[(row, e)] / self.scales[e];
-                for c in 0..N {
-                    jacobian[(row, c)] += weight * newton_matrix[(k, c)];
-                }
-            }
+    fn iteration_matrix(&self, newton_matrix: &SMatrix<f64, N, N>, dz_dq_a: &SMatrix<f64, M, N>, coupling: Option<&StepCoupling<N>>) -> SMatrix<f64, N, N> {
+        let free = N - M;
+        let mut scaled = SMatrix::<f64, N, N>::zeros();
+        for (e, &k) in self.roles.elastic().iter().enumerate() {
+            scaled.set_row(e, &(newton_matrix.row(k) / self.scales[e]));
         }
-        if n_u > 0 {
-            let block = &self.coupling.unstable_of_sample[0];
-            for i in 0..n_u {
-                for c in 0..N {
-                    jacobian[(free - n_u + i, c)] = block[(i, c)];
+        let mut jacobian = SMatrix::<f64, N, N>::zeros();
+        match coupling {
+            None => jacobian.rows_mut(0, free).copy_from(&scaled.rows(0, free)),
+            Some(c) => {
+                let n_u = self.unstable;
+                for row in 0..free - n_u {
+                    jacobian.set_row(row, &(c.kept.row(row) * scaled));
+                }
+                for i in 0..n_u {
+                    jacobian.set_row(free - n_u + i, &c.current.row(i));
                 }
             }
         }
@@ -546,67 +561,20 @@ fn rest_lead<R: Model<N, M>, const N: usize, const M: usize>(robot: &R, x: &Stat
     robot.newton_system(x, &SVector::zeros(), c_v, c_a, z, &Trig::of(&x.q_a)).newton_matrix
 }
 
-/// The constant matrices of the preview step, from the rest linearisation.
-#[derive(Debug, Clone)]
-struct UnstableCoupling {
-    /// The elastic-row combinations kept, `(f - n_u) x f`, on scaled rows.
-    kept: DMatrix<f64>,
-    /// `W_i T^T`, `n_u x N`: sample `n - i`'s share of `xi_n`.
-    unstable_of_sample: Vec<DMatrix<f64>>,
-    /// `-W_0 R_0^-1 G_i`, `n_u x M`: `b_n = sum_i H_i dz_{n-i}`.
-    drive: Vec<DMatrix<f64>>,
-    /// `Lambda^-j`, `j = 1..=P`.
-    lambda_powers: Vec<DMatrix<f64>>,
-    /// `Lambda` (`xi_n = Lambda xi_{n-1} + b_n`), and `sum_j Lambda^-j` over the preview.
-    lambda: DMatrix<f64>,
-    preview_sum: DMatrix<f64>,
-    /// `W_0 R~_0^-1`: the scaled elastic residual at a solved sample as the
-    /// gap between the imposed `xi` and the one the dynamics would give.
-    correction: DMatrix<f64>,
-}
-
-impl UnstableCoupling {
-    fn of<const N: usize>(rest: &RestBoundary<N>, scales: &SVector<f64, N>, depth: usize, preview: usize) -> Result<Self, PreviewError> {
-        let free = rest.basis.ncols();
-        let n_u = rest.unstable();
-        if n_u == 0 {
-            let empty = DMatrix::zeros(0, 0);
-            return Ok(Self {
-                kept: DMatrix::identity(free, free),
-                unstable_of_sample: Vec::new(),
-                drive: Vec::new(),
-                lambda_powers: Vec::new(),
-                lambda: empty.clone(),
-                preview_sum: empty,
-                correction: DMatrix::zeros(0, free),
-            });
+/// The start's unstable rows (the left eigenspace of its recurrence on the
+/// internal coordinates, [`RestBoundary::unstable_rows`]) on the positions,
+/// as [`UnstableRelation`] reads them: `W_i T^T`.
+fn pinned_rows<const N: usize>(rest: &RestBoundary<N>, unstable: usize, depth: usize) -> Vec<f64> {
+    let free = rest.basis.ncols();
+    let mut rows = vec![0.0; unstable * depth * N];
+    for r in 0..unstable {
+        for i in 0..depth {
+            for c in 0..N {
+                rows[(r * depth + i) * N + c] = (0..free).map(|e| rest.unstable_rows[(r, i * free + e)] * rest.basis[(c, e)]).sum();
+            }
         }
-        let w = &rest.unstable_rows;
-        let block = |i: usize| w.columns(i * free, free).into_owned();
-        let unstable_of_sample = (0..depth).map(|i| block(i) * rest.basis.transpose()).collect();
-        let singular = || PreviewError::Boundary(BoundaryError::Decoupling);
-        let lead_inverse = rest.recurrence[0].clone().try_inverse().ok_or_else(singular)?;
-        let w0 = block(0);
-        let drive = rest.reference_input.iter().map(|g| -(&w0 * &lead_inverse * g)).collect();
-        // keep the scaled elastic combinations orthogonal to R~_0^-T W_0^T
-        let scaled_lead = DMatrix::from_fn(free, free, |r, c| rest.recurrence[0][(r, c)] / scales[r]);
-        let fought = scaled_lead.transpose().try_inverse().ok_or_else(singular)? * w0.transpose();
-        let kept = crate::boundary::null_space(&fought.transpose(), free - n_u).ok_or_else(singular)?.transpose();
-        let lambda = w * &rest.phi * w.transpose();
-        let inverse = lambda.clone().try_inverse().ok_or_else(singular)?;
-        let mut lambda_powers = Vec::with_capacity(preview);
-        let mut power = inverse.clone();
-        let mut preview_sum = DMatrix::zeros(n_u, n_u);
-        for _ in 0..preview {
-            preview_sum += &power;
-            lambda_powers.push(power.clone());
-            power = &power * &inverse;
-        }
-        // how far an imposed xi is from the one the elastic rows would give:
-        // W_0 R~_0^-1 times their scaled residual
-        let correction = &w0 * scaled_lead.try_inverse().ok_or_else(singular)?;
-        Ok(Self { kept, unstable_of_sample, drive, lambda_powers, lambda, preview_sum, correction })
     }
+    rows
 }
 
 /// The preview solver run over a whole sampled reference as a controller

@@ -64,8 +64,8 @@ class Robot(_NativeRobot):
         unstable zeros; rows from ``-P h``), with ``unbalanced_deflection``: per
         row and output the tool's static deflection under the elastic forces
         the step leaves unbalanced, its own check (the closed-loop path error
-        was one to four times its largest; NaN where the arm's stiffness at
-        rest is singular). Those two default to BDF 4 (3 below h = 0.24 ms),
+        was 0.6 to 0.9 times its largest on spatial3r's 20 mm move; NaN where
+        the arm's stiffness at rest is singular). Those two default to BDF 4 (3 below h = 0.24 ms),
         or 2 where that would make a decaying internal mode grow or miss an
         unstable zero. A reference that
         jumps or kinks (its fourth difference far above the rest of the path)

@@ -248,8 +248,8 @@ fn preview_functions(names: &Names) -> TokenStream {
         /// The solver's own check of the last solved sample into `deflection`
         /// (M values, m or rad): the tool's static deflection under the elastic
         /// forces the step left unbalanced, where it imposes the unstable
-        /// coordinates from the start's linearisation (the closed-loop path
-        /// error was one to four times its largest). FLEXDAE_NOT_AVAILABLE
+        /// coordinates' relation from its look-ahead (the closed-loop path
+        /// error was 0.6 to 0.9 times its largest). FLEXDAE_NOT_AVAILABLE
         /// where the arm's stiffness at rest is singular.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn #deflection(handle: *const #handle, deflection: *mut f64) -> FlexdaeStatus {
