@@ -98,17 +98,19 @@ def test_the_preview_solver_drives_a_non_minimum_phase_robot_along_the_path_from
     error = np.abs(run["z"] - held).max()
     assert error < 1e-4, f"{error:.3e} m off the 5 mm path"
     # the preview's own check: the static deflection under the elastic forces it
-    # leaves unbalanced, against the open-loop error (measured 4.0e-5 and 2.1e-5 m)
+    # leaves unbalanced, far below the open loop's own error (measured 3.6e-7
+    # against 1.9e-5 m; 2.1e-5 against 4.0e-5 m with the start's linearisation)
     deflection = np.abs(solution["unbalanced_deflection"]).max()
     assert solution["unbalanced_deflection"].shape == solution["u"].shape
-    assert deflection / 4 < error < 4 * deflection, f"{error:.3e} m off the path, {deflection:.3e} m estimated"
-    # against the offline stable inversion at the same times: 6.9 % of its peak torque
-    # measured (its pre-actuation starts 268 samples ahead, the preview's 161)
+    assert 0 < deflection < 0.1 * error, f"{error:.3e} m off the path, {deflection:.3e} m estimated"
+    # against the offline stable inversion at the same times: 1.8e-4 of its peak
+    # torque measured (6.9e-2 with the start's linearisation; its pre-actuation
+    # starts 268 samples ahead, the preview's 161)
     offline = robot.ffw(z, H, guess=guess, noncausal=True)
     k_preview, k_offline = (np.round(s["t"] / H).astype(int) for s in (solution, offline))
     common = np.intersect1d(k_preview, k_offline)
     u_preview, u_offline = (s["u"][np.searchsorted(k, common)] for s, k in ((solution, k_preview), (offline, k_offline)))
-    assert np.abs(u_preview - u_offline).max() < 0.1 * np.abs(u_offline).max()
+    assert np.abs(u_preview - u_offline).max() < 1e-3 * np.abs(u_offline).max()
     with pytest.raises(flexdae.FlexdaeError, match="ask for one"):
         robot.ffw(z, H, guess=guess, preview=True, noncausal=True)
 
