@@ -35,7 +35,8 @@ use flexdae_solver::RowRoles;
 use flexdae_solver::linalg::Lu;
 use nalgebra::{SMatrix, SVector};
 
-/// The arm's linear model at rest at one reference sample.
+/// The arm's linear model at one reference sample, about its balanced
+/// positions there.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct RestModel<const N: usize> {
     /// Where the model is linearised, less the preview's origin: the arm
@@ -52,9 +53,9 @@ pub(crate) struct RestModel<const N: usize> {
     /// `E (beta_0 / h^2 M + alpha_0 / h D) rest`: the rest positions' share of
     /// the elastic rows (the first `f` entries).
     pub held: SVector<f64, N>,
-    /// What the model misses along the rest positions' own motion (their BDF
-    /// speeds `v*` and accelerations `a*`): the elastic rows there less `M
-    /// a* + D v*` (the first `f` entries), mostly the Coriolis forces.
+    /// The elastic rows at the rest path's own motion (its BDF speed `v*`
+    /// and acceleration `a*`) less `M a* + D v*` (the first `f` entries):
+    /// what the model's constant part is at the balanced positions.
     pub moving: SVector<f64, N>,
 }
 
@@ -246,12 +247,11 @@ pub(crate) struct Lookahead<const N: usize> {
 impl<const N: usize> Lookahead<N> {
     /// The look-ahead of `preview` samples at rest in `start` (every sample
     /// its model), pinned with the start's unstable rows `pin` (`n_u` rows on
-    /// `depth` samples, as its internal coordinates read the positions). The
-    /// pin has no share in the outputs' directions; rows settled by
-    /// substituting the start's model over and over take a large one, whose
-    /// error at the newest sample reached the next: 115 to 5000 N m of
-    /// torque off the offline solution on three industrial6 circles, against
-    /// 0.74 to 0.92 N m.
+    /// `depth` samples, as its internal coordinates read the positions).
+    /// Rows carried along from step to step under the newest model did no
+    /// better: within 0.1 N m on two industrial6 circles, and 13.4 against
+    /// 6.8 N m off the offline torque on spatial3r's 20 mm move with 20 ms of
+    /// preview.
     pub fn new(start: RestModel<N>, pin: &[f64], (unstable, depth): (usize, usize), preview: usize, rates: (Vec<f64>, Vec<f64>)) -> Self {
         let mut lookahead = Self { unstable, depth, rates, models: vec![start; preview + 1], head: 0, pin: pin.to_vec(), work: pin.to_vec(), value: [0.0; N] };
         normalise(&mut lookahead.pin, &mut lookahead.value, unstable);

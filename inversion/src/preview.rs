@@ -153,7 +153,8 @@ pub struct Preview<R, const N: usize, const M: usize> {
 impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// A preview solver at time `t0`, the robot at rest in `x0` with its output
     /// at `z0`, BDF order `order`; `preview` samples of look-ahead, or `None`
-    /// for enough that the slowest unstable mode decays by 1e6 over them.
+    /// for enough that the slowest unstable mode decays by 1e6 over them
+    /// (`Some(0)`: no look-ahead, the causal step).
     /// `z0` names the frame of the references [`Preview::step`] takes: only
     /// their moves enter, so an origin near the path keeps their rounding
     /// the path's.
