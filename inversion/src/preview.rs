@@ -304,7 +304,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// is linearised.
     fn newest_model(&self, before: &RestModel<N>, dz_ahead: &SVector<f64, M>, t: f64) -> Result<(RestModel<N>, Lu<N>), StepError> {
         let unsolved = StepError::NotConverged { t, iterations: crate::lookahead::REST_ITERATIONS, residual: f64::NAN };
-        let (z, q_m, still) = (self.z_rest + dz_ahead, self.q_m[self.q_m.len() - 1], SVector::zeros());
+        // the tool's pose there, whatever frame the reference is given in
+        let z = self.z_rest + self.start_offset + dz_ahead;
+        let (q_m, still) = (self.q_m[self.q_m.len() - 1], SVector::zeros());
         let kept = self.rest_matrix.as_ref();
         let (rest, lu) = balanced_positions(&self.robot, &self.roles, (&(self.q_rest + before.still), kept), &q_m, &z, (&still, &still)).ok_or(unsolved)?;
         let deviation = rest - self.q_rest;

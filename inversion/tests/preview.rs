@@ -149,3 +149,29 @@ fn the_preview_torque_is_smooth() {
         assert!(rough < 1e-3, "h = {h}, BDF {order}: second differences {rough:.3e} of the peak");
     }
 }
+
+/// The reference may be given in any frame (its first sample names it): the
+/// look-ahead solves the arm's rest at each sample ahead for the tool's pose
+/// there, not at the reference's numbers. Offsets from a point 10 to 30 cm
+/// away give the arm positions of the absolute reference, and its torques
+/// to the positions' rounding (measured 6.4e-5 of the peak apart, where the
+/// torque's second differences are 2.6e-4 of it); taken as poses, the rest
+/// solve started 7 rad away and failed.
+#[test]
+fn the_preview_takes_its_reference_in_any_frame() {
+    use flexdae_inversion::run_preview;
+    let robot = Spatial3r::nominal();
+    let guess = guess();
+    let at = twenty_mm_move(&robot, &guess);
+    let z: Vec<SVector<f64, 3>> = (0..=400).map(|k| at(k as f64 * H)).collect();
+    let origin = z[0] + Vector3::new(0.1, 0.2, 0.3);
+    let offsets: Vec<SVector<f64, 3>> = z.iter().map(|v| v - origin).collect();
+    let x0 = flexdae_solver::initial_state_at_rest(&robot, &z[0], &guess).unwrap();
+    let absolute = run_preview(&robot, H, 4, &z, &x0, None).unwrap();
+    let relative = run_preview(&robot, H, 4, &offsets, &x0, None).unwrap_or_else(|e| panic!("{e}"));
+    let peak = absolute.u.iter().map(|u| u.amax()).fold(0.0, f64::max);
+    let apart = absolute.u.iter().zip(&relative.u).map(|(a, b)| (a - b).amax()).fold(0.0, f64::max);
+    let moved = absolute.states.iter().zip(&relative.states).map(|(a, b)| (a.q_a - b.q_a).amax()).fold(0.0, f64::max);
+    println!("offsets against absolute: positions {moved:.3e} rad apart, torques {:.3e} of the peak", apart / peak);
+    assert!(absolute.u.len() == relative.u.len() && moved < 1e-9 && apart < 1e-3 * peak, "{moved} rad, {apart} N m of {peak}");
+}
