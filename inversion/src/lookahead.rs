@@ -50,13 +50,12 @@ pub(crate) struct RestModel<const N: usize> {
     /// `M_a^T` and `D^T` there (their rows as columns, for the sweep).
     mass_rows: SMatrix<f64, N, N>,
     damping_rows: SMatrix<f64, N, N>,
-    /// `E (beta_0 / h^2 M + alpha_0 / h D) rest`: the rest positions' share of
-    /// the elastic rows (the first `f` entries).
-    pub held: SVector<f64, N>,
-    /// The elastic rows at the rest path's own motion (its BDF speed `v*`
-    /// and acceleration `a*`) less `M a* + D v*` (the first `f` entries):
-    /// what the model's constant part is at the balanced positions.
-    pub moving: SVector<f64, N>,
+    /// What the relation's value gains through `Y = U_0 G` when the sample is
+    /// substituted (the first `f` entries): `E (beta_0 / h^2 M + alpha_0 / h
+    /// D) rest`, the linearisation point's share of the elastic rows, plus
+    /// the elastic rows at the rest path's own motion (its BDF speed `v*` and
+    /// acceleration `a*`) less `M a* + D v*`, the model's constant part.
+    forcing: SVector<f64, N>,
 }
 
 /// Newton iterations of the balanced solves at a new reference sample,
@@ -162,11 +161,11 @@ impl<const N: usize> RestModel<N> {
             gain.set_column(e, &column);
         }
         let rest = q - origin;
-        let moving = slopes.block(beta_0 / (h * h), alpha_0 / h, false) * rest;
-        let elastic = |rows: SVector<f64, N>| SVector::from_fn(|e, _| if e < free { rows[roles.elastic()[e]] } else { 0.0 });
+        let rows = slopes.block(beta_0 / (h * h), alpha_0 / h, false) * rest + moving_rows;
+        let forcing = SVector::from_fn(|e, _| if e < free { rows[roles.elastic()[e]] } else { 0.0 });
         let (mass_rows, damping_rows) = (slopes.mass.transpose(), slopes.damping.transpose());
-        let model = Self { rest, still: *still, gain, mass_rows, damping_rows, held: elastic(moving), moving: elastic(moving_rows) };
-        let finite = model.gain.iter().chain(model.held.iter()).chain(model.moving.iter()).all(|v| v.is_finite());
+        let model = Self { rest, still: *still, gain, mass_rows, damping_rows, forcing };
+        let finite = model.gain.iter().chain(model.forcing.iter()).all(|v| v.is_finite());
         finite.then_some((model, Lu::new(balance)?))
     }
 }
@@ -263,6 +262,11 @@ impl<const N: usize> Lookahead<N> {
         &self.models[(self.head + k) % self.models.len()]
     }
 
+    /// The BDF's `alpha / h` and `beta / h^2`.
+    pub fn rates(&self) -> (&[f64], &[f64]) {
+        (&self.rates.0, &self.rates.1)
+    }
+
     /// Samples the relation reads.
     pub fn depth(&self) -> usize {
         self.depth
@@ -312,7 +316,7 @@ impl<const N: usize> Lookahead<N> {
 
 /// Replace the newest sample `j` of the relation `rows` (`(n_u, depth)`) by
 /// its `model`: the rows on samples `j - 1 .. j - depth`, and what the value
-/// gains, `-U_0 rest + Y (held + moving)` with `Y = U_0 G`. `rates`: the
+/// gains, `-U_0 rest + Y forcing` with `Y = U_0 G`. `rates`: the
 /// BDF's `alpha / h` and `beta / h^2`.
 fn substitute<const N: usize, const M: usize>(
     roles: &RowRoles<N, M>,
@@ -322,7 +326,7 @@ fn substitute<const N: usize, const M: usize>(
     (alpha, beta): (&[f64], &[f64]),
 ) -> SVector<f64, N> {
     let free = N - M;
-    let forcing = model.held + model.moving;
+    let forcing = &model.forcing;
     let mut drive = SVector::<f64, N>::zeros();
     for r in 0..unstable {
         let row = &mut rows[r * depth * N..(r + 1) * depth * N];

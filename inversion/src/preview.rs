@@ -98,8 +98,6 @@ pub struct Preview<R, const N: usize, const M: usize> {
     h: f64,
     alpha: Vec<f64>,
     beta: Vec<f64>,
-    /// `alpha / h` and `beta / h^2`.
-    rates: (Vec<f64>, Vec<f64>),
     /// `alpha` and `beta` on the moves ([`crate::move_weights`]).
     move_alpha: Vec<f64>,
     move_beta: Vec<f64>,
@@ -181,7 +179,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             .ok_or(PreviewError::Boundary(BoundaryError::Decoupling))?
             .0;
         let rates: (Vec<f64>, Vec<f64>) = (alpha.iter().map(|a| a / h).collect(), beta.iter().map(|b| b / (h * h)).collect());
-        let lookahead = (unstable > 0).then(|| Lookahead::new(start_model, &pinned_rows(&rest, unstable, depth), (unstable, depth), preview, rates.clone()));
+        let lookahead = (unstable > 0).then(|| Lookahead::new(start_model, &pinned_rows(&rest, unstable, depth), (unstable, depth), preview, rates));
         let motor_slopes = constant_motor_slopes(&robot, &x0, alpha[0] / h);
         let unbalance_gain = unbalance_gain(&robot, &roles, &x0, &z0, &scales);
         let start_offset = roles.wrapped(robot.output(&x0.q_a) - z0);
@@ -189,7 +187,6 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             robot,
             roles,
             h,
-            rates,
             move_alpha: crate::move_weights(&alpha),
             move_beta: crate::move_weights(&beta),
             alpha,
@@ -262,7 +259,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     fn advance(&mut self, dz_ahead: &SVector<f64, M>, move_ahead: &SVector<f64, M>) -> Result<PreviewSample<N, M>, StepError> {
         let t = self.t + self.h;
         let newest = match self.lookahead.as_ref() {
-            Some(lookahead) => Some(self.newest_model(lookahead.model(self.preview - 1), dz_ahead, t)?),
+            Some(lookahead) => Some(self.newest_model(lookahead, dz_ahead, t)?),
             None => None,
         };
         let coupling = match &newest {
@@ -302,7 +299,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// `t`, whose time its errors carry): the arm at rest there (started from
     /// the one before), then deflected by the rest path's inertia, where it
     /// is linearised.
-    fn newest_model(&self, before: &RestModel<N>, dz_ahead: &SVector<f64, M>, t: f64) -> Result<(RestModel<N>, Lu<N>), StepError> {
+    fn newest_model(&self, lookahead: &Lookahead<N>, dz_ahead: &SVector<f64, M>, t: f64) -> Result<(RestModel<N>, Lu<N>), StepError> {
+        let (before, (alpha, beta)) = (lookahead.model(self.preview - 1), lookahead.rates());
         let unsolved = StepError::NotConverged { t, iterations: crate::lookahead::REST_ITERATIONS, residual: f64::NAN };
         // the tool's pose there, whatever frame the reference is given in
         let z = self.z_rest + self.start_offset + dz_ahead;
@@ -313,8 +311,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let len = self.rest_path.len();
         let at = |i: usize| if i == 0 { deviation } else { self.rest_path[len - i] };
         // the rest path's speed and acceleration as the steps take them (BDF)
-        let v = (0..self.rates.0.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + at(i) * self.rates.0[i]);
-        let a = (0..self.rates.1.len()).fold(SVector::<f64, N>::zeros(), |s, i| s + at(i) * self.rates.1[i]);
+        let v = alpha.iter().enumerate().fold(SVector::<f64, N>::zeros(), |s, (i, w)| s + at(i) * *w);
+        let a = beta.iter().enumerate().fold(SVector::<f64, N>::zeros(), |s, (i, w)| s + at(i) * *w);
         // the point needs less: first and second differences, whose weights
         // carry less of the rest positions' rounding than the BDF's (BDF 4's
         // reach some 50); from those, the torque's second differences at
