@@ -60,9 +60,9 @@ pub struct PreviewSample<const N: usize, const M: usize> {
     /// forces the step leaves unbalanced: it imposes the unstable
     /// coordinates' relation from the linearised look-ahead instead of as
     /// many elastic rows. A check of the preview against the robot's own
-    /// dynamics: the closed-loop path error was 0.63 to 0.88 times its
+    /// dynamics: the closed-loop path error was 0.73 to 0.88 times its
     /// largest on spatial3r's 20 mm move (previews of 5 to 161 samples,
-    /// errors of 1.03 to 0.0024 mm). `None` where the arm's stiffness at rest
+    /// errors of 1.03 to 0.00052 mm). `None` where the arm's stiffness at rest
     /// is singular.
     pub unbalanced_deflection: Option<SVector<f64, M>>,
 }
@@ -317,6 +317,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         // carry less of the rest positions' rounding than the BDF's (BDF 4's
         // reach some 50); from those, the torque's second differences at
         // 0.125 ms were 1.24e-3 of the peak on spatial3r's move, 9.8e-4 so
+        // (9.6e-4 since the rest is solved for the tool's pose)
         let h = self.h;
         let (v_point, a_point) = ((at(0) - at(1)) / h, (at(0) - at(1) * 2.0 + at(2)) / (h * h));
         let guess = rest + (before.rest - before.still);

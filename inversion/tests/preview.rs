@@ -63,15 +63,15 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
         tracking.push(path);
         deflections.push(deflection);
     }
-    // measured: 0.27, 0.17, 0.073, 0.014, 8.4e-4 of the torque swing, path
-    // errors 1.03 mm down to 0.0024 mm (with the start's linearisation
+    // measured: 0.27, 0.17, 0.073, 0.014, 7.0e-4 of the torque swing, path
+    // errors 1.03 mm down to 0.00052 mm (with the start's linearisation
     // alone 0.46 to 0.023 of the swing, 7.8 to 0.068 mm): what remains at
     // short previews is the reference held beyond them
     assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
     assert!(errors[errors.len() - 1] < 0.05, "{errors:?}");
     assert!(tracking.windows(2).all(|w| w[1] < w[0]) && tracking[tracking.len() - 1] < 1e-4, "{tracking:?}");
     // the preview's own check, its unbalanced elastic forces' static
-    // deflection of the tool, against the closed loop: measured 0.63 to 0.88
+    // deflection of the tool, against the closed loop: measured 0.73 to 0.88
     // times apart over the three decades of path error
     assert!(tracking.iter().zip(&deflections).all(|(path, deflection)| (0.5..3.0).contains(&(path / deflection))), "{tracking:?} {deflections:?}");
 }
@@ -111,12 +111,12 @@ fn a_failed_preview_step_changes_nothing() {
 /// the causal step, and its look-ahead takes the rest path's speed and
 /// acceleration for its linearisation points by first and second
 /// differences. Second differences over the peak on the 20 mm move at BDF
-/// 2, measured: from positions 2.6e-4, 1.4e-4 and 9.8e-4 at 0.5, 0.25 and
+/// 2, measured: from positions 2.6e-4, 1.4e-4 and 9.6e-4 at 0.5, 0.25 and
 /// 0.125 ms (1.3e-2 at 0.25 ms with absolute positions in the step; 1.24e-3
 /// at 0.125 ms with the points from the steps' BDF differences); at 0.125 ms from
 /// the moves ([`Preview::step_by`]), which carry no positions' rounding,
-/// 1.6e-4, and at the default order there, BDF 3 ([`default_order`]),
-/// 5.5e-4.
+/// 2.6e-4, and at the default order there, BDF 3 ([`default_order`]),
+/// 7.1e-4.
 #[test]
 fn the_preview_torque_is_smooth() {
     use flexdae_inversion::run_preview;
