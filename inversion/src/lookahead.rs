@@ -44,12 +44,15 @@ pub(crate) struct RestModel<const N: usize> {
     pub rest: SVector<f64, N>,
     /// The rest positions less the origin (the rest path).
     pub still: SVector<f64, N>,
-    /// `G = T (E B_0 T)^-1`: `N x f` (the columns past `f` zero), how an
-    /// elastic residual moves the arm with the tool held.
-    pub gain: SMatrix<f64, N, N>,
-    /// `M_a^T` and `D^T` there (their rows as columns, for the sweep).
-    mass_rows: SMatrix<f64, N, N>,
-    damping_rows: SMatrix<f64, N, N>,
+    /// `G^T`, `G = T (E B_0 T)^-1` (`N x f`, the rows of `G^T` past `f`
+    /// zero): how an elastic residual moves the arm with the tool held.
+    pub gain_t: SMatrix<f64, N, N>,
+    /// The elastic rows of `M_a` and `D` there as columns, `(E M_a)^T` and
+    /// `(E D)^T` (the columns past `f` zero), for the sweep.
+    elastic_mass: SMatrix<f64, N, N>,
+    elastic_damping: SMatrix<f64, N, N>,
+    /// `f`, the elastic rows.
+    free: usize,
     /// What the relation's value gains through `Y = U_0 G` when the sample is
     /// substituted (the first `f` entries): `E (beta_0 / h^2 M + alpha_0 / h
     /// D) rest`, the linearisation point's share of the elastic rows, plus
@@ -139,33 +142,30 @@ impl<const N: usize> RestModel<N> {
         let slopes = Slopes::at(robot, &x, motion.1);
         let moving_rows = robot.arm_residual(&x, motion.1) - slopes.mass * motion.1 - slopes.damping * motion.0;
         let dz_dq_a = robot.output_jacobian(q);
-        let outputs: [SVector<f64, N>; M] = std::array::from_fn(|i| dz_dq_a.row(i).transpose());
-        let basis = orthogonal_complement(&outputs, N, free)?;
         let lead = slopes.block(beta_0 / (h * h), alpha_0 / h, true);
-        // E B_0 T, padded to N x N with the identity; the balanced solves' [E K; dGamma/dq_a]
-        let mut reduced = SMatrix::<f64, N, N>::identity();
+        // [E B_0; dGamma/dq_a]: its inverse's first f columns are G (the
+        // columns that E B_0 takes to the unit vectors with the tool held);
+        // [E K; dGamma/dq_a] for the balanced solves
+        let mut bordered = SMatrix::<f64, N, N>::zeros();
         let mut balance = SMatrix::<f64, N, N>::zeros();
+        let (mut elastic_mass, mut elastic_damping) = (SMatrix::<f64, N, N>::zeros(), SMatrix::<f64, N, N>::zeros());
         for (e, &k) in roles.elastic().iter().enumerate() {
-            for c in 0..free {
-                reduced[(e, c)] = lead.row(k).dot(&basis.column(c).transpose());
-            }
+            bordered.set_row(e, &lead.row(k));
             balance.set_row(e, &slopes.stiffness.row(k));
+            elastic_mass.set_column(e, &slopes.mass.row(k).transpose());
+            elastic_damping.set_column(e, &slopes.damping.row(k).transpose());
         }
         for i in 0..M {
+            bordered.set_row(free + i, &dz_dq_a.row(i));
             balance.set_row(free + i, &dz_dq_a.row(i));
         }
-        let inverse = Lu::new(reduced)?.inverse();
-        let mut gain = SMatrix::<f64, N, N>::zeros();
-        for e in 0..free {
-            let column = (0..free).fold(SVector::<f64, N>::zeros(), |s, c| s + basis.column(c) * inverse[(c, e)]);
-            gain.set_column(e, &column);
-        }
+        let inverse = Lu::new(bordered)?.inverse();
+        let gain_t = SMatrix::<f64, N, N>::from_fn(|e, c| if e < free { inverse[(c, e)] } else { 0.0 });
         let rest = q - origin;
         let rows = slopes.block(beta_0 / (h * h), alpha_0 / h, false) * rest + moving_rows;
         let forcing = SVector::from_fn(|e, _| if e < free { rows[roles.elastic()[e]] } else { 0.0 });
-        let (mass_rows, damping_rows) = (slopes.mass.transpose(), slopes.damping.transpose());
-        let model = Self { rest, still: *still, gain, mass_rows, damping_rows, forcing };
-        let finite = model.gain.iter().chain(model.forcing.iter()).all(|v| v.is_finite());
+        let model = Self { rest, still: *still, gain_t, elastic_mass, elastic_damping, free, forcing };
+        let finite = model.gain_t.iter().chain(model.forcing.iter()).all(|v| v.is_finite());
         finite.then_some((model, Lu::new(balance)?))
     }
 }
@@ -288,7 +288,7 @@ impl<const N: usize> Lookahead<N> {
     /// `n + 1 + P`, kept only by [`Lookahead::commit`]): pinned there with
     /// the arm at rest, carried back through every model after the next
     /// sample's.
-    pub fn relation<const M: usize>(&mut self, roles: &RowRoles<N, M>, newest: &RestModel<N>) {
+    pub fn relation(&mut self, newest: &RestModel<N>) {
         let (preview, n_u) = (self.models.len() - 1, self.unstable);
         let rates = (&self.rates.0[..], &self.rates.1[..]);
         // beyond the newest sample the reference is held: the arm comes to rest there
@@ -298,7 +298,7 @@ impl<const N: usize> Lookahead<N> {
         }
         for k in (1..=preview).rev() {
             let model = if k == preview { newest } else { &self.models[(self.head + k) % self.models.len()] };
-            let drive = substitute(roles, &mut self.work, (n_u, self.depth), model, rates);
+            let drive = substitute(&mut self.work, (n_u, self.depth), model, rates);
             for r in 0..n_u {
                 self.value[r] += drive[r];
             }
@@ -318,34 +318,25 @@ impl<const N: usize> Lookahead<N> {
 /// its `model`: the rows on samples `j - 1 .. j - depth`, and what the value
 /// gains, `-U_0 rest + Y forcing` with `Y = U_0 G`. `rates`: the
 /// BDF's `alpha / h` and `beta / h^2`.
-fn substitute<const N: usize, const M: usize>(
-    roles: &RowRoles<N, M>,
-    rows: &mut [f64],
-    (unstable, depth): (usize, usize),
-    model: &RestModel<N>,
-    (alpha, beta): (&[f64], &[f64]),
-) -> SVector<f64, N> {
-    let free = N - M;
-    let forcing = &model.forcing;
+fn substitute<const N: usize>(rows: &mut [f64], (unstable, depth): (usize, usize), model: &RestModel<N>, (alpha, beta): (&[f64], &[f64])) -> SVector<f64, N> {
     let mut drive = SVector::<f64, N>::zeros();
     for r in 0..unstable {
         let row = &mut rows[r * depth * N..(r + 1) * depth * N];
         // Y = U_0 G, then Y E M and Y E D
         let current = SVector::<f64, N>::from_column_slice(&row[..N]);
-        let y = SVector::<f64, N>::from_fn(|e, _| if e < free { model.gain.column(e).dot(&current) } else { 0.0 });
-        let mut y_mass = SVector::<f64, N>::zeros();
-        let mut y_damping = SVector::<f64, N>::zeros();
-        for (e, &k) in roles.elastic().iter().enumerate() {
-            y_mass += model.mass_rows.column(k) * y[e];
-            y_damping += model.damping_rows.column(k) * y[e];
+        let y = model.gain_t * current;
+        let (mut y_mass, mut y_damping) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
+        for e in 0..model.free {
+            y_mass.axpy(y[e], &model.elastic_mass.column(e), 1.0);
+            y_damping.axpy(y[e], &model.elastic_damping.column(e), 1.0);
         }
-        drive[r] = (0..free).map(|e| y[e] * forcing[e]).sum::<f64>() - current.dot(&model.rest);
+        drive[r] = y.dot(&model.forcing) - current.dot(&model.rest);
         row.copy_within(N.., 0);
         row[(depth - 1) * N..].iter_mut().for_each(|v| *v = 0.0);
-        for i in 1..=depth {
-            let (wa, wv) = (beta[i], alpha.get(i).copied().unwrap_or(0.0));
-            for c in 0..N {
-                row[(i - 1) * N + c] -= wa * y_mass[c] + wv * y_damping[c];
+        for (i, block) in row.chunks_exact_mut(N).enumerate() {
+            let (wa, wv) = (beta[i + 1], alpha.get(i + 1).copied().unwrap_or(0.0));
+            for (c, v) in block.iter_mut().enumerate() {
+                *v -= wa * y_mass[c] + wv * y_damping[c];
             }
         }
     }
@@ -364,9 +355,9 @@ fn normalise(rows: &mut [f64], value: &mut [f64], unstable: usize) {
             value[r] -= d * value[s];
         }
         let row = &mut rows[r * width..(r + 1) * width];
-        let norm = dot(row, row).sqrt();
-        row.iter_mut().for_each(|v| *v /= norm);
-        value[r] /= norm;
+        let scale = 1.0 / dot(row, row).sqrt();
+        row.iter_mut().for_each(|v| *v *= scale);
+        value[r] *= scale;
     }
 }
 

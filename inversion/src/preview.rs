@@ -333,7 +333,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// the `newest` model.
     fn coupling(&mut self, newest: &RestModel<N>) -> Option<StepCoupling<N>> {
         let lookahead = self.lookahead.as_mut()?;
-        lookahead.relation(&self.roles, newest);
+        lookahead.relation(newest);
         let (n_u, free, len) = (self.unstable, N - M, self.deviation.len());
         let front = lookahead.model(0);
         let mut current = SMatrix::<f64, N, N>::zeros();
@@ -346,7 +346,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             let history: f64 =
                 (1..lookahead.depth()).map(|i| lookahead.block(r, i).iter().zip(self.deviation[len - i].iter()).map(|(w, d)| w * d).sum::<f64>()).sum();
             target[r] = lookahead.value()[r] - history;
-            let y = front.gain.tr_mul(&row);
+            let y = front.gain_t * row;
             fought[r] = SVector::from_fn(|e, _| if e < free { y[e] * self.scales[e] } else { 0.0 });
         }
         let kept = orthogonal_complement(&fought[..n_u], free, free - n_u).map_or(SMatrix::identity(), |basis| basis.transpose());

@@ -42,9 +42,6 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
         for k in 1..offline.t.len() {
             let sample = solver.step(&at(t0 + (k + p) as f64 * H)).unwrap_or_else(|e| panic!("preview {p}: {e}"));
             assert!((sample.t - offline.t[k]).abs() < 1e-9);
-            if false {
-                println!("DBG t {:.4} du {:.3e} u {:?} off {:?}", sample.t, (sample.u - offline.u[k]).amax(), sample.u.as_slice(), offline.u[k].as_slice());
-            }
             worst = worst.max((sample.u - offline.u[k]).amax());
             deflection = deflection.max(sample.unbalanced_deflection.unwrap().amax());
             u.push(sample.u);
