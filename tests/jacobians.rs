@@ -72,6 +72,16 @@ fn sample_checks<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed
         check("dr/dv_m", &dynamic(&jac.dv_m), &residual_fd(robot, &x, &a_a, Arg::VM)),
         check("dr/da_a = M_a", &dynamic(&robot.mass_matrix(&x.q_a)), &residual_fd(robot, &x, &a_a, Arg::AA)),
     ];
+    // the elastic rows and their exact slopes in one evaluation; the actuated rows zero
+    let motor_rows: Vec<usize> = R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m).unwrap()).collect();
+    let elastic = robot.elastic_slopes(&x, &a_a);
+    let residual = robot.arm_residual(&x, &a_a);
+    let only_elastic = |m: DMatrix<f64>| DMatrix::from_fn(N, m.ncols(), |i, j| if motor_rows.contains(&i) { 0.0 } else { m[(i, j)] });
+    let elastic_residual = DMatrix::from_fn(N, 1, |i, _| if motor_rows.contains(&i) { 0.0 } else { residual[i] });
+    results.push(check("elastic r", &DMatrix::from_column_slice(N, 1, elastic.r.as_slice()), &elastic_residual));
+    results.push(check("elastic dr/da_a", &dynamic(&elastic.mass), &only_elastic(residual_fd(robot, &x, &a_a, Arg::AA))));
+    results.push(check("elastic dr/dv_a", &dynamic(&elastic.damping), &only_elastic(residual_fd(robot, &x, &a_a, Arg::VA))));
+    results.push(check("elastic dr/dq_a", &dynamic(&elastic.stiffness), &only_elastic(residual_fd(robot, &x, &a_a, Arg::QA))));
     // the fused Newton system: positions move, speeds and accelerations follow
     // with slopes c_v and c_a (those of BDF1 at h = 0.48 ms)
     let (c_v, c_a) = (2083.3, 4.34e6);
@@ -110,7 +120,6 @@ fn sample_checks<const N: usize, const M: usize, R: Model<N, M>>(robot: &R, seed
         },
         &DVector::zeros(M),
     );
-    let motor_rows: Vec<usize> = R::INFO.motors.iter().map(|m| R::INFO.dofs.iter().position(|d| d == m).unwrap()).collect();
     let slopes_fd = DMatrix::from_fn(M, 1, |j, _| along_motors[(motor_rows[j], j)]);
     results.push(check("motor_slopes", &DMatrix::from_column_slice(M, 1, system.motor_slopes.as_slice()), &slopes_fd));
     let output_fd = finite_difference(|q| dvec(&robot.output(&svec(q))), &dvec(&x.q_a));

@@ -247,10 +247,9 @@ pub unsafe fn create<R: Model<N, M>, const N: usize, const M: usize>(
 /// branch of `guess`), sample time `h`, BDF order `order` (0: 4, 3 below h =
 /// 0.24 ms, or 2 where that would make a decaying internal mode grow or miss
 /// an unstable zero: [`flexdae_inversion::default_order`]),
-/// `preview` samples of
-/// look-ahead (negative: enough that the slowest unstable internal mode
-/// decays by 1e6 over them), with `parameters` (the spec's if NULL), into
-/// `*out`. Each step then takes the reference `preview` samples after the
+/// `preview` samples of look-ahead (negative: enough that the slowest
+/// unstable internal mode decays by [`flexdae_inversion::PREVIEW_DECAY`],
+/// 1e4, over them), with `parameters` (the spec's if NULL), into `*out`. Each step then takes the reference `preview` samples after the
 /// sample it solves.
 ///
 /// # Safety

@@ -131,6 +131,13 @@ def _model_functions(d: Derivation, fn) -> list[ModelFunction]:
     state, state_names = [d.q_a, d.q_m, d.v_a, d.v_m], STATE_NAMES
     residual = d.arm_residual
     rhs_a = d.coriolis + d.gravity + d.tau_a
+    # The elastic rows (those of the DOFs no motor drives) of the residual and
+    # of its exact slopes: the preview's linearisation along its look-ahead.
+    # The actuated rows are structural zeros, left uncomputed (on industrial6
+    # the look-ahead's model took 49.6 against 55.4 us a step so; the same
+    # rows from the Newton-Euler residual with cos and sin inputs, 59.9).
+    motors = set(motor_rows(d))
+    elastic = ca.vertcat(*(ca.SX(1, 1) if k in motors else residual[k] for k in range(residual.numel())))
     return [
         fn("mass_matrix", [d.q_a], ["q_a"], [d.mass_matrix], ["m_a"],
            "Arm inertia matrix `M_a(q_a)`."),
@@ -147,6 +154,11 @@ def _model_functions(d: Derivation, fn) -> list[ModelFunction]:
            ["dr_dq_a", "dr_dq_m", "dr_dv_a", "dr_dv_m"],
            "Jacobians of the arm residual with respect to `q_a, q_m, v_a, v_m` "
            "(the one with respect to `a_a` is `M_a`)."),
+        fn("elastic_slopes", state + [d.a_a], state_names + ["a_a"],
+           [elastic, ca.jacobian(elastic, d.a_a), ca.jacobian(elastic, d.v_a), ca.jacobian(elastic, d.q_a)],
+           ["r", "m_a", "dr_dv_a", "dr_dq_a"],
+           "The elastic rows (of the DOFs no motor drives; the actuated rows zero) of the "
+           "arm residual and of its exact slopes `M_a`, `dr/dv_a`, `dr/dq_a`."),
         fn("motor_torque", state + [d.a_m], state_names + ["a_m"], [d.motor_torque], ["u"],
            "Motor torque `u = M_m a_m - tau_m` that realises motor accelerations `a_m`."),
         fn("dynamics_terms", state, state_names, [d.mass_matrix, rhs_a, d.tau_m, d.motor_inertia],

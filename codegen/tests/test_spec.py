@@ -114,5 +114,5 @@ def test_progress_is_shown_on_a_terminal_only(tmp_path, capsys, monkeypatch):
     assert [s.split(": ")[1].split(" (")[0] for s in stages] == [
         "deriving the equations of motion",
         "building the model functions",
-        "writing the IR of 16 functions",
+        "writing the IR of 17 functions",
     ]

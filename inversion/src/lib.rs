@@ -29,7 +29,7 @@ use flexdae_model::{Model, State, Trig};
 use flexdae_solver::{InitialError, RowRoles, bdf, initial_state_at_rest};
 use horizon::{Horizon, Positions};
 use nalgebra::{Complex, SVector};
-pub use preview::{Preview, PreviewError, PreviewRun, PreviewRunError, PreviewSample, run_preview};
+pub use preview::{PREVIEW_DECAY, Preview, PreviewError, PreviewRun, PreviewRunError, PreviewSample, run_preview};
 use std::fmt;
 
 /// A sampled reference, `Z(k h) = origin + offsets[k]`, `k = 0..`. The

@@ -29,7 +29,6 @@
 //! unstable part grow where the arm's configuration has moved far from it:
 //! four of five non-minimum-phase industrial6 circles failed so).
 
-use crate::boundary::Slopes;
 use flexdae_model::{Model, State, Trig};
 use flexdae_solver::RowRoles;
 use flexdae_solver::linalg::Lu;
@@ -53,6 +52,10 @@ pub(crate) struct RestModel<const N: usize> {
     elastic_damping: SMatrix<f64, N, N>,
     /// `f`, the elastic rows.
     free: usize,
+    /// `[E B_0; dGamma/dq_a]`, the elastic rows of the iteration matrix and
+    /// the output's slopes: near the step's Newton matrix when the sample
+    /// is solved.
+    pub bordered: SMatrix<f64, N, N>,
     /// What the relation's value gains through `Y = U_0 G` when the sample is
     /// substituted (the first `f` entries): `E (beta_0 / h^2 M + alpha_0 / h
     /// D) rest`, the linearisation point's share of the elastic rows, plus
@@ -112,8 +115,12 @@ pub(crate) fn balanced_positions<R: Model<N, M>, const N: usize, const M: usize>
         if size <= 4.0 * f64::EPSILON * scale || (size >= 0.5 * previous && size <= 1e-14 * scale) {
             return Some((q, factored));
         }
-        // a kept matrix that contracts slowly is renewed
-        lu = (size < 0.1 * previous || previous.is_infinite()).then_some(factored);
+        // a kept matrix that contracts slowly is renewed, but not for the
+        // last digits, whose steps shrink as the rounding has them (renewed
+        // there on some 30 of 3936 steps of the demo circle, each taking
+        // about twice the median step's time)
+        let slow = size >= 0.1 * previous && size > 1e-12 * scale;
+        lu = (!slow || previous.is_infinite()).then_some(factored);
         previous = size;
     }
     None
@@ -139,32 +146,38 @@ impl<const N: usize> RestModel<N> {
     ) -> Option<(Self, Lu<N>)> {
         let free = N - M;
         let x = State { q_a: *q, q_m: SVector::zeros(), v_a: *motion.0, v_m: SVector::zeros() };
-        let slopes = Slopes::at(robot, &x, motion.1);
-        let moving_rows = robot.arm_residual(&x, motion.1) - slopes.mass * motion.1 - slopes.damping * motion.0;
+        let slopes = robot.elastic_slopes(&x, motion.1);
         let dz_dq_a = robot.output_jacobian(q);
-        let lead = slopes.block(beta_0 / (h * h), alpha_0 / h, true);
+        let (c_a, c_v) = (beta_0 / (h * h), alpha_0 / h);
+        let rest = q - origin;
         // [E B_0; dGamma/dq_a]: its inverse's first f columns are G (the
         // columns that E B_0 takes to the unit vectors with the tool held);
         // [E K; dGamma/dq_a] for the balanced solves
         let mut bordered = SMatrix::<f64, N, N>::zeros();
         let mut balance = SMatrix::<f64, N, N>::zeros();
         let (mut elastic_mass, mut elastic_damping) = (SMatrix::<f64, N, N>::zeros(), SMatrix::<f64, N, N>::zeros());
+        let mut forcing = SVector::<f64, N>::zeros();
         for (e, &k) in roles.elastic().iter().enumerate() {
-            bordered.set_row(e, &lead.row(k));
-            balance.set_row(e, &slopes.stiffness.row(k));
-            elastic_mass.set_column(e, &slopes.mass.row(k).transpose());
-            elastic_damping.set_column(e, &slopes.damping.row(k).transpose());
+            let (mass, damping, stiffness) = (slopes.mass.row(k), slopes.damping.row(k), slopes.stiffness.row(k));
+            bordered.set_row(e, &(mass * c_a + damping * c_v + stiffness));
+            balance.set_row(e, &stiffness);
+            elastic_mass.set_column(e, &mass.transpose());
+            elastic_damping.set_column(e, &damping.transpose());
+            // the elastic row at the motion, less its terms in the motion's speed and acceleration
+            let moving = slopes.r[k] - mass.dot(&motion.1.transpose()) - damping.dot(&motion.0.transpose());
+            forcing[e] = (mass * c_a + damping * c_v).dot(&rest.transpose()) + moving;
         }
         for i in 0..M {
             bordered.set_row(free + i, &dz_dq_a.row(i));
             balance.set_row(free + i, &dz_dq_a.row(i));
         }
-        let inverse = Lu::new(bordered)?.inverse();
-        let gain_t = SMatrix::<f64, N, N>::from_fn(|e, c| if e < free { inverse[(c, e)] } else { 0.0 });
-        let rest = q - origin;
-        let rows = slopes.block(beta_0 / (h * h), alpha_0 / h, false) * rest + moving_rows;
-        let forcing = SVector::from_fn(|e, _| if e < free { rows[roles.elastic()[e]] } else { 0.0 });
-        let model = Self { rest, still: *still, gain_t, elastic_mass, elastic_damping, free, forcing };
+        let factored = Lu::new(bordered)?;
+        let mut gain_t = SMatrix::<f64, N, N>::zeros();
+        for e in 0..free {
+            let unit = SVector::<f64, N>::from_fn(|r, _| if r == e { 1.0 } else { 0.0 });
+            gain_t.set_row(e, &factored.solve(&unit).transpose());
+        }
+        let model = Self { rest, still: *still, gain_t, elastic_mass, elastic_damping, free, bordered, forcing };
         let finite = model.gain_t.iter().chain(model.forcing.iter()).all(|v| v.is_finite());
         finite.then_some((model, Lu::new(balance)?))
     }

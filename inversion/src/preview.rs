@@ -85,6 +85,9 @@ struct StepCoupling<const N: usize> {
     kept: SMatrix<f64, N, N>,
     current: SMatrix<f64, N, N>,
     target: SVector<f64, N>,
+    /// The step's first Newton matrix, from the sample's look-ahead model
+    /// (its balanced positions are near the step's): `None` if singular.
+    first: Option<Lu<N>>,
 }
 
 /// The preview feedforward of a robot that starts at rest. Construct once,
@@ -151,8 +154,8 @@ pub struct Preview<R, const N: usize, const M: usize> {
 impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// A preview solver at time `t0`, the robot at rest in `x0` with its output
     /// at `z0`, BDF order `order`; `preview` samples of look-ahead, or `None`
-    /// for enough that the slowest unstable mode decays by 1e6 over them
-    /// (`Some(0)`: no look-ahead, the causal step).
+    /// for enough that the slowest unstable mode decays by [`PREVIEW_DECAY`]
+    /// over them (`Some(0)`: no look-ahead, the causal step).
     /// `z0` names the frame of the references [`Preview::step`] takes: only
     /// their moves enter, so an origin near the path keeps their rounding
     /// the path's.
@@ -168,7 +171,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let rest = RestBoundary::at_rest(&robot, &roles, &x0, h, &alpha, &beta).map_err(PreviewError::Boundary)?;
         let preview = match preview {
             Some(p) => p,
-            None => rest.unstable_rates.first().map_or(0, |rate| (1e6_f64.ln() / (rate * h)).ceil() as usize),
+            None => rest.unstable_rates.first().map_or(0, |rate| (PREVIEW_DECAY.ln() / (rate * h)).ceil() as usize),
         };
         let depth = beta.len() - 1;
         let lead = rest_lead(&robot, &x0, &z0, alpha[0] / h, beta[0] / (h * h));
@@ -176,10 +179,9 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         let unstable = if preview == 0 { 0 } else { rest.unstable() };
         let still = SVector::zeros();
         let start_model = RestModel::at(&robot, &roles, &x0.q_a, (&x0.q_a, &still), (&still, &still), (h, alpha[0], beta[0]))
-            .ok_or(PreviewError::Boundary(BoundaryError::Decoupling))?
-            .0;
+            .ok_or(PreviewError::Boundary(BoundaryError::Decoupling))?;
         let rates: (Vec<f64>, Vec<f64>) = (alpha.iter().map(|a| a / h).collect(), beta.iter().map(|b| b / (h * h)).collect());
-        let lookahead = (unstable > 0).then(|| Lookahead::new(start_model, &pinned_rows(&rest, unstable, depth), (unstable, depth), preview, rates));
+        let lookahead = (unstable > 0).then(|| Lookahead::new(start_model.0, &pinned_rows(&rest, unstable, depth), (unstable, depth), preview, rates));
         let motor_slopes = constant_motor_slopes(&robot, &x0, alpha[0] / h);
         let unbalance_gain = unbalance_gain(&robot, &roles, &x0, &z0, &scales);
         let start_offset = roles.wrapped(robot.output(&x0.q_a) - z0);
@@ -200,7 +202,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             unbalance_gain,
             unstable,
             lookahead,
-            rest_matrix: None,
+            rest_matrix: Some(start_model.1),
             rest_path: vec![SVector::zeros(); depth],
             deviation: vec![SVector::zeros(); depth + 1],
             deviation_low: SVector::zeros(),
@@ -296,19 +298,21 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     }
 
     /// The model at the newest reference sample (`P` after the step's, at
-    /// `t`, whose time its errors carry): the arm at rest there (started from
-    /// the one before), then deflected by the rest path's inertia, where it
-    /// is linearised.
+    /// `t`, whose time its errors carry): the arm at rest there, then
+    /// deflected by the rest path's inertia, where it is linearised (each
+    /// solve started from the last samples' answers, extrapolated).
     fn newest_model(&self, lookahead: &Lookahead<N>, dz_ahead: &SVector<f64, M>, t: f64) -> Result<(RestModel<N>, Lu<N>), StepError> {
-        let (before, (alpha, beta)) = (lookahead.model(self.preview - 1), lookahead.rates());
+        let (alpha, beta) = lookahead.rates();
         let unsolved = StepError::NotConverged { t, iterations: crate::lookahead::REST_ITERATIONS, residual: f64::NAN };
         // the tool's pose there, whatever frame the reference is given in
         let z = self.z_rest + self.start_offset + dz_ahead;
         let (q_m, still) = (self.q_m[self.q_m.len() - 1], SVector::zeros());
         let kept = self.rest_matrix.as_ref();
-        let (rest, lu) = balanced_positions(&self.robot, &self.roles, (&(self.q_rest + before.still), kept), &q_m, &z, (&still, &still)).ok_or(unsolved)?;
-        let deviation = rest - self.q_rest;
+        // both solves start from the last samples' answers, extrapolated
         let len = self.rest_path.len();
+        let rest_guess = self.q_rest + extrapolate(len, |j| self.rest_path[len - 1 - j]);
+        let (rest, lu) = balanced_positions(&self.robot, &self.roles, (&rest_guess, kept), &q_m, &z, (&still, &still)).ok_or(unsolved)?;
+        let deviation = rest - self.q_rest;
         let at = |i: usize| if i == 0 { deviation } else { self.rest_path[len - i] };
         // the rest path's speed and acceleration as the steps take them (BDF)
         let v = alpha.iter().enumerate().fold(SVector::<f64, N>::zeros(), |s, (i, w)| s + at(i) * *w);
@@ -320,7 +324,11 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         // (9.6e-4 since the rest is solved for the tool's pose)
         let h = self.h;
         let (v_point, a_point) = ((at(0) - at(1)) / h, (at(0) - at(1) * 2.0 + at(2)) / (h * h));
-        let guess = rest + (before.rest - before.still);
+        let deflection = |j: usize| {
+            let model = lookahead.model(self.preview - 1 - j);
+            model.rest - model.still
+        };
+        let guess = rest + extrapolate(self.preview.min(len), deflection);
         // near a configuration whose held stiffness vanishes (a zero at the
         // origin) the inertia's deflection grows without bound: linearised at
         // rest there
@@ -350,7 +358,10 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             fought[r] = SVector::from_fn(|e, _| if e < free { y[e] * self.scales[e] } else { 0.0 });
         }
         let kept = orthogonal_complement(&fought[..n_u], free, free - n_u).map_or(SMatrix::identity(), |basis| basis.transpose());
-        Some(StepCoupling { kept, current, target })
+        let bordered = front.bordered;
+        let mut coupling = StepCoupling { kept, current, target, first: None };
+        coupling.first = Lu::new(self.iteration_matrix(&bordered, Some(&coupling)));
+        Some(coupling)
     }
 
     /// The next arm positions as the arm's move from the last sample: the
@@ -380,7 +391,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         }
         let (c_v, c_a) = (self.alpha[0] / h, self.beta[0] / (h * h));
         let mut previous = f64::INFINITY;
-        let mut kept: Option<Lu<N>> = None;
+        let mut kept = coupling.and_then(|c| c.first);
         for iteration in 1..=MAX_ITERATIONS {
             let q = from + (self.deviation_low + arm_move);
             let x = State { q_a: q, q_m: self.q_m[self.q_m.len() - 1], v_a: (arm_move * self.alpha[0] + sums.v) / h, v_m: SVector::zeros() };
@@ -391,7 +402,14 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
                 Some(lu) => (lu, self.robot.newton_residual(&x, &a, z, &trig)),
                 None => {
                     let system = self.robot.newton_system(&x, &a, c_v, c_a, z, &trig);
-                    let matrix = self.iteration_matrix(&system.newton_matrix, &system.dz_dq_a, coupling);
+                    let mut rows = SMatrix::<f64, N, N>::zeros();
+                    for (e, &k) in self.roles.elastic().iter().enumerate() {
+                        rows.set_row(e, &system.newton_matrix.row(k));
+                    }
+                    for i in 0..M {
+                        rows.set_row(N - M + i, &system.dz_dq_a.row(i));
+                    }
+                    let matrix = self.iteration_matrix(&rows, coupling);
                     if !matrix.iter().all(|v| v.is_finite()) {
                         return Err(StepError::NotFinite { t, what: "model evaluation" });
                     }
@@ -469,12 +487,14 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
         f
     }
 
-    /// The matrix of the step's Newton iteration, row for row as [`Preview::iteration_residual`].
-    fn iteration_matrix(&self, newton_matrix: &SMatrix<f64, N, N>, dz_dq_a: &SMatrix<f64, M, N>, coupling: Option<&StepCoupling<N>>) -> SMatrix<f64, N, N> {
+    /// The matrix of the step's Newton iteration, row for row as
+    /// [`Preview::iteration_residual`], from `rows`: the elastic rows of the
+    /// iteration matrix, then the output's slopes.
+    fn iteration_matrix(&self, rows: &SMatrix<f64, N, N>, coupling: Option<&StepCoupling<N>>) -> SMatrix<f64, N, N> {
         let free = N - M;
         let mut scaled = SMatrix::<f64, N, N>::zeros();
-        for (e, &k) in self.roles.elastic().iter().enumerate() {
-            scaled.set_row(e, &(newton_matrix.row(k) / self.scales[e]));
+        for e in 0..free {
+            scaled.set_row(e, &(rows.row(e) / self.scales[e]));
         }
         let mut jacobian = SMatrix::<f64, N, N>::zeros();
         match coupling {
@@ -489,9 +509,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
                 }
             }
         }
-        for i in 0..M {
-            jacobian.set_row(free + i, &dz_dq_a.row(i));
-        }
+        jacobian.rows_mut(free, M).copy_from(&rows.rows(free, M));
         jacobian
     }
 
@@ -534,6 +552,24 @@ struct PreviewSolved<const N: usize, const M: usize> {
     output_error: SVector<f64, M>,
     sums: MoveSums<N>,
 }
+
+/// The next of a sequence whose value `j` samples back is `value(j)`
+/// (`available` of them): the quadratic through the last three (fewer where
+/// fewer are known).
+fn extrapolate<const N: usize>(available: usize, value: impl Fn(usize) -> SVector<f64, N>) -> SVector<f64, N> {
+    let degree = 2.min(available.saturating_sub(1));
+    let weights = flexdae_solver::bdf::extrapolation(degree);
+    (0..available.min(degree + 1)).fold(SVector::zeros(), |sum, j| sum + value(j) * weights[j])
+}
+
+/// What the slowest unstable mode decays by over the default look-ahead: the
+/// pin's error at the newest sample reaches the step shrunk by it. On
+/// spatial3r's 20 mm move 1e4 (108 samples) gave the offline torque to 7.3e-4
+/// of its swing and a closed-loop path error of 0.40 um, 1e6 (161 samples)
+/// 7.0e-4 and 0.52 um, 1e3 (81) 7.7e-4 and 1.2 um; on two industrial6
+/// circles 1e4 kept the torque within the same 0.6 to 0.9 N m (of 6.6 and
+/// 9.2 kN m) of the offline one as 1e6.
+pub const PREVIEW_DECAY: f64 = 1e4;
 
 /// Newton iterations per step, and the largest position change of one.
 const MAX_ITERATIONS: usize = 12;

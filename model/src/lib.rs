@@ -190,6 +190,21 @@ impl<const N: usize, const M: usize> State<N, M> {
     }
 }
 
+/// The elastic rows of the arm residual and of its exact slopes
+/// ([`Model::elastic_slopes`]): each `N x N` (or `N`) with the rows of the
+/// actuated DOFs zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElasticSlopes<const N: usize> {
+    /// The residual `r`.
+    pub r: SVector<f64, N>,
+    /// `dr/da_a = M_a`.
+    pub mass: SMatrix<f64, N, N>,
+    /// `dr/dv_a`.
+    pub damping: SMatrix<f64, N, N>,
+    /// `dr/dq_a`.
+    pub stiffness: SMatrix<f64, N, N>,
+}
+
 /// Jacobians of the arm residual `r = M_a a_a - c - g - tau_a`.
 ///
 /// The Jacobian with respect to `a_a` is `M_a` itself ([`Model::mass_matrix`]).
@@ -340,6 +355,10 @@ pub trait Model<const N: usize, const M: usize>: Sized + Clone + Send + Sync {
     fn arm_residual(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> SVector<f64, N>;
     /// Jacobians of [`Model::arm_residual`] with respect to the state.
     fn arm_residual_jacobians(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> ResidualJacobians<N, M>;
+    /// The elastic rows (those of the DOFs no motor drives) of the arm
+    /// residual and of its exact slopes, in one evaluation; the actuated
+    /// rows are zero.
+    fn elastic_slopes(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> ElasticSlopes<N>;
     /// The arm residual and `Gamma(q_a) - z` in one evaluation, with `trig`
     /// the cosines and sines of `x.q_a`.
     fn newton_residual(&self, x: &State<N, M>, a_a: &SVector<f64, N>, z: &SVector<f64, M>, trig: &Trig<N>) -> (SVector<f64, N>, SVector<f64, M>);

@@ -20,6 +20,7 @@ const REQUIRED: &[&str] = &[
     "spring_forces",
     "arm_residual",
     "arm_residual_jacobians",
+    "elastic_slopes",
     "motor_torque",
     "dynamics_terms",
     "tool_pose",
@@ -156,7 +157,7 @@ pub fn lib_rs(doc: &Document) -> Result<String, String> {
 
         pub mod functions;
 
-        use flexdae_model::{DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo, State, Trig, TrigStep};
+        use flexdae_model::{DynamicsTerms, ElasticSlopes, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo, State, Trig, TrigStep};
         use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
         /// Number of arm DOFs.
@@ -231,7 +232,7 @@ fn model_impl(ty: &proc_macro2::Ident) -> TokenStream {
     }
 }
 
-/// `mass_matrix` to `arm_residual_jacobians`: the terms of the equations of motion.
+/// `mass_matrix` to `elastic_slopes`: the terms of the equations of motion.
 fn arm_terms() -> TokenStream {
     quote! {
         fn mass_matrix(&self, q_a: &SVector<f64, N>) -> SMatrix<f64, N, N> {
@@ -287,6 +288,21 @@ fn arm_terms() -> TokenStream {
                 &mut j.dv_m.data.0,
             );
             j
+        }
+
+        fn elastic_slopes(&self, x: &State<N, M>, a_a: &SVector<f64, N>) -> ElasticSlopes<N> {
+            let mut s = ElasticSlopes {
+                r: SVector::zeros(),
+                mass: SMatrix::zeros(),
+                damping: SMatrix::zeros(),
+                stiffness: SMatrix::zeros(),
+            };
+            functions::elastic_slopes(
+                &self.p, vector(&x.q_a), vector(&x.q_m), vector(&x.v_a), vector(&x.v_m),
+                vector(a_a), &mut s.r.data.0, &mut s.mass.data.0, &mut s.damping.data.0,
+                &mut s.stiffness.data.0,
+            );
+            s
         }
 
     }

@@ -304,6 +304,10 @@ fn parts_of(f: &Function) -> Result<Vec<Part>, String> {
             }
         }
     }
+    if parts.is_empty() {
+        // nothing to compute (every output a structural zero): one empty part
+        parts.push(part(f, &[], 0, &mut slot, &crossing)?);
+    }
     Ok(parts)
 }
 

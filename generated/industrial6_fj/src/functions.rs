@@ -32771,6 +32771,30 @@ fn arm_residual_jacobians_part14(
     w68 = -w68;
     dr_dv_m[5][5] = w68;
 }
+/// The elastic rows (of the DOFs no motor drives; the actuated rows zero) of the arm residual and of its exact slopes `M_a`, `dr/dv_a`, `dr/dq_a`.
+///
+/// `r`: 6x1, 0 structural non-zeros.
+/// `m_a`: 6x6, 0 structural non-zeros.
+/// `dr_dv_a`: 6x6, 0 structural non-zeros.
+/// `dr_dq_a`: 6x6, 0 structural non-zeros.
+#[inline]
+pub fn elastic_slopes(
+    _p: &[f64; 102],
+    _q_a: &[f64; 6],
+    _q_m: &[f64; 6],
+    _v_a: &[f64; 6],
+    _v_m: &[f64; 6],
+    _a_a: &[f64; 6],
+    r: &mut [[f64; 6]; 1],
+    m_a: &mut [[f64; 6]; 6],
+    dr_dv_a: &mut [[f64; 6]; 6],
+    dr_dq_a: &mut [[f64; 6]; 6],
+) {
+    *r = [[0.0; 6]; 1];
+    *m_a = [[0.0; 6]; 6];
+    *dr_dv_a = [[0.0; 6]; 6];
+    *dr_dq_a = [[0.0; 6]; 6];
+}
 /// Motor torque `u = M_m a_m - tau_m` that realises motor accelerations `a_m`.
 ///
 /// `u`: 6x1, 6 structural non-zeros.

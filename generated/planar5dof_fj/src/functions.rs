@@ -2211,6 +2211,30 @@ pub fn arm_residual_jacobians(
     w6 = -w6;
     dr_dv_m[1][1] = w6;
 }
+/// The elastic rows (of the DOFs no motor drives; the actuated rows zero) of the arm residual and of its exact slopes `M_a`, `dr/dv_a`, `dr/dq_a`.
+///
+/// `r`: 2x1, 0 structural non-zeros.
+/// `m_a`: 2x2, 0 structural non-zeros.
+/// `dr_dv_a`: 2x2, 0 structural non-zeros.
+/// `dr_dq_a`: 2x2, 0 structural non-zeros.
+#[inline]
+pub fn elastic_slopes(
+    _p: &[f64; 51],
+    _q_a: &[f64; 2],
+    _q_m: &[f64; 2],
+    _v_a: &[f64; 2],
+    _v_m: &[f64; 2],
+    _a_a: &[f64; 2],
+    r: &mut [[f64; 2]; 1],
+    m_a: &mut [[f64; 2]; 2],
+    dr_dv_a: &mut [[f64; 2]; 2],
+    dr_dq_a: &mut [[f64; 2]; 2],
+) {
+    *r = [[0.0; 2]; 1];
+    *m_a = [[0.0; 2]; 2];
+    *dr_dv_a = [[0.0; 2]; 2];
+    *dr_dq_a = [[0.0; 2]; 2];
+}
 /// Motor torque `u = M_m a_m - tau_m` that realises motor accelerations `a_m`.
 ///
 /// `u`: 2x1, 2 structural non-zeros.

@@ -9,8 +9,8 @@ Runtime input: the 57 parameter values (masses, centres of mass, inertias, lengt
 #![deny(missing_docs)]
 pub mod functions;
 use flexdae_model::{
-    DynamicsTerms, Model, NewtonSystem, ParameterError, ResidualJacobians, RobotInfo,
-    State, Trig, TrigStep,
+    DynamicsTerms, ElasticSlopes, Model, NewtonSystem, ParameterError, ResidualJacobians,
+    RobotInfo, State, Trig, TrigStep,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Number of arm DOFs.
@@ -241,6 +241,31 @@ impl Model<N, M> for Planar5dofSw {
             &mut j.dv_m.data.0,
         );
         j
+    }
+    fn elastic_slopes(
+        &self,
+        x: &State<N, M>,
+        a_a: &SVector<f64, N>,
+    ) -> ElasticSlopes<N> {
+        let mut s = ElasticSlopes {
+            r: SVector::zeros(),
+            mass: SMatrix::zeros(),
+            damping: SMatrix::zeros(),
+            stiffness: SMatrix::zeros(),
+        };
+        functions::elastic_slopes(
+            &self.p,
+            vector(&x.q_a),
+            vector(&x.q_m),
+            vector(&x.v_a),
+            vector(&x.v_m),
+            vector(a_a),
+            &mut s.r.data.0,
+            &mut s.mass.data.0,
+            &mut s.damping.data.0,
+            &mut s.stiffness.data.0,
+        );
+        s
     }
     fn newton_residual(
         &self,
