@@ -60,9 +60,9 @@ pub struct PreviewSample<const N: usize, const M: usize> {
     /// forces the step leaves unbalanced: it imposes the unstable
     /// coordinates' relation from the linearised look-ahead instead of as
     /// many elastic rows. A check of the preview against the robot's own
-    /// dynamics: the closed-loop path error was 0.73 to 0.88 times its
-    /// largest on spatial3r's 20 mm move (previews of 5 to 161 samples,
-    /// errors of 1.03 to 0.00052 mm). `None` where the arm's stiffness at rest
+    /// dynamics: the closed-loop path error was 0.70 to 0.88 times its
+    /// largest on spatial3r's 20 mm move (previews of 5 to 107 samples,
+    /// errors of 1.03 to 0.00039 mm). `None` where the arm's stiffness at rest
     /// is singular.
     pub unbalanced_deflection: Option<SVector<f64, M>>,
 }
@@ -564,11 +564,13 @@ fn extrapolate<const N: usize>(available: usize, value: impl Fn(usize) -> SVecto
 
 /// What the slowest unstable mode decays by over the default look-ahead: the
 /// pin's error at the newest sample reaches the step shrunk by it. On
-/// spatial3r's 20 mm move 1e4 (108 samples) gave the offline torque to 7.3e-4
-/// of its swing and a closed-loop path error of 0.40 um, 1e6 (161 samples)
-/// 7.0e-4 and 0.52 um, 1e3 (81) 7.7e-4 and 1.2 um; on two industrial6
-/// circles 1e4 kept the torque within the same 0.6 to 0.9 N m (of 6.6 and
-/// 9.2 kN m) of the offline one as 1e6.
+/// spatial3r's 20 mm move 1e4 (107 samples) gave the offline torque to 7.3e-4
+/// of its swing and a closed-loop path error of 0.39 um, 1e6 (161 samples)
+/// 7.0e-4 and 0.52 um, 1e3 (81) 7.7e-4 and 1.2 um. On five industrial6
+/// circles 1e4 kept the torque within the same 0.6 to 0.9 N m (of 6.6 to
+/// 9.8 kN m) of the offline one as 1e6, and the path within 1.3e-3 mm
+/// against 3.7e-5 mm (`make demo-industrial`'s circle: 3.8e-4 against
+/// 2.2e-6 mm), for a third less delay and step time.
 pub const PREVIEW_DECAY: f64 = 1e4;
 
 /// Newton iterations per step, and the largest position change of one.

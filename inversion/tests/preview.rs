@@ -60,15 +60,15 @@ fn the_preview_solution_approaches_the_offline_one_as_the_preview_grows() {
         tracking.push(path);
         deflections.push(deflection);
     }
-    // measured: 0.27, 0.17, 0.073, 0.014, 7.0e-4 of the torque swing, path
-    // errors 1.03 mm down to 0.00052 mm (with the start's linearisation
-    // alone 0.46 to 0.023 of the swing, 7.8 to 0.068 mm): what remains at
-    // short previews is the reference held beyond them
+    // measured: 0.27, 0.17, 0.073, 0.014, 7.3e-4 of the torque swing, path
+    // errors 1.03 mm down to 0.00039 mm (with the start's linearisation
+    // alone 0.46 to 0.049 of the swing at 5 to 40 samples, 7.8 to 0.64 mm):
+    // what remains at short previews is the reference held beyond them
     assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
     assert!(errors[errors.len() - 1] < 0.05, "{errors:?}");
     assert!(tracking.windows(2).all(|w| w[1] < w[0]) && tracking[tracking.len() - 1] < 1e-4, "{tracking:?}");
     // the preview's own check, its unbalanced elastic forces' static
-    // deflection of the tool, against the closed loop: measured 0.73 to 0.88
+    // deflection of the tool, against the closed loop: measured 0.70 to 0.88
     // times apart over the three decades of path error
     assert!(tracking.iter().zip(&deflections).all(|(path, deflection)| (0.5..3.0).contains(&(path / deflection))), "{tracking:?} {deflections:?}");
 }

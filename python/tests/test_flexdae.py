@@ -98,14 +98,14 @@ def test_the_preview_solver_drives_a_non_minimum_phase_robot_along_the_path_from
     error = np.abs(run["z"] - held).max()
     assert error < 1e-4, f"{error:.3e} m off the 5 mm path"
     # the preview's own check: the static deflection under the elastic forces it
-    # leaves unbalanced, far below the open loop's own error (measured 3.6e-7
+    # leaves unbalanced, far below the open loop's own error (measured 4.1e-7
     # against 1.9e-5 m; 2.1e-5 against 4.0e-5 m with the start's linearisation)
     deflection = np.abs(solution["unbalanced_deflection"]).max()
     assert solution["unbalanced_deflection"].shape == solution["u"].shape
     assert 0 < deflection < 0.1 * error, f"{error:.3e} m off the path, {deflection:.3e} m estimated"
     # against the offline stable inversion at the same times: 1.8e-4 of its peak
     # torque measured (6.9e-2 with the start's linearisation; its pre-actuation
-    # starts 268 samples ahead, the preview's 161)
+    # starts 268 samples ahead, the preview's 107)
     offline = robot.ffw(z, H, guess=guess, noncausal=True)
     k_preview, k_offline = (np.round(s["t"] / H).astype(int) for s in (solution, offline))
     common = np.intersect1d(k_preview, k_offline)
