@@ -93,14 +93,7 @@ pub(crate) fn balanced_positions<R: Model<N, M>, const N: usize, const M: usize>
             Some(factored) => (factored, robot.newton_residual(&x, motion.1, z, &trig)),
             None => {
                 let system = robot.newton_system(&x, motion.1, 0.0, 0.0, z, &trig);
-                let mut matrix = SMatrix::<f64, N, N>::zeros();
-                for (e, &k) in roles.elastic().iter().enumerate() {
-                    matrix.set_row(e, &system.newton_matrix.row(k));
-                }
-                for i in 0..M {
-                    matrix.set_row(N - M + i, &system.dz_dq_a.row(i));
-                }
-                (Lu::new(matrix)?, (system.r, system.output_error))
+                (Lu::new(elastic_and_output_rows(roles, &system.newton_matrix, &system.dz_dq_a))?, (system.r, system.output_error))
             }
         };
         let output_error = roles.wrapped(output_error);
@@ -124,6 +117,22 @@ pub(crate) fn balanced_positions<R: Model<N, M>, const N: usize, const M: usize>
         previous = size;
     }
     None
+}
+
+/// The elastic rows of `matrix` (rows of the arm's DOFs), then the output's
+/// slopes `dz_dq_a`: the balanced solves' matrix, and the preview step's
+/// before its coupling.
+pub(crate) fn elastic_and_output_rows<const N: usize, const M: usize>(
+    roles: &RowRoles<N, M>,
+    matrix: &SMatrix<f64, N, N>,
+    dz_dq_a: &SMatrix<f64, M, N>,
+) -> SMatrix<f64, N, N> {
+    let mut rows = SMatrix::<f64, N, N>::zeros();
+    for (e, &k) in roles.elastic().iter().enumerate() {
+        rows.set_row(e, &matrix.row(k));
+    }
+    rows.rows_mut(N - M, M).copy_from(dz_dq_a);
+    rows
 }
 
 impl<const N: usize> RestModel<N> {
@@ -167,10 +176,8 @@ impl<const N: usize> RestModel<N> {
             let moving = slopes.r[k] - mass.dot(&motion.1.transpose()) - damping.dot(&motion.0.transpose());
             forcing[e] = (mass * c_a + damping * c_v).dot(&rest.transpose()) + moving;
         }
-        for i in 0..M {
-            bordered.set_row(free + i, &dz_dq_a.row(i));
-            balance.set_row(free + i, &dz_dq_a.row(i));
-        }
+        bordered.rows_mut(free, M).copy_from(&dz_dq_a);
+        balance.rows_mut(free, M).copy_from(&dz_dq_a);
         let factored = Lu::new(bordered)?;
         let mut gain_t = SMatrix::<f64, N, N>::zeros();
         for e in 0..free {

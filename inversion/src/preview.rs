@@ -13,7 +13,7 @@
 //! has no unstable part: its preview step is the causal one.
 
 use crate::boundary::{BoundaryError, RestBoundary};
-use crate::lookahead::{Lookahead, RestModel, balanced_positions, orthogonal_complement};
+use crate::lookahead::{Lookahead, RestModel, balanced_positions, elastic_and_output_rows, orthogonal_complement};
 use crate::{constant_motor_slopes, motor_positions, weights};
 use flexdae_model::{Model, State, Trig, TrigStep, two_sum_vector};
 use flexdae_solver::linalg::Lu;
@@ -340,8 +340,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
     /// The next sample's [`StepCoupling`], the relation carried back from
     /// the `newest` model.
     fn coupling(&mut self, newest: &RestModel<N>) -> Option<StepCoupling<N>> {
-        let lookahead = self.lookahead.as_mut()?;
-        lookahead.relation(newest);
+        self.lookahead.as_mut()?.relation(newest);
+        let lookahead = self.lookahead.as_ref()?;
         let (n_u, free, len) = (self.unstable, N - M, self.deviation.len());
         let front = lookahead.model(0);
         let mut current = SMatrix::<f64, N, N>::zeros();
@@ -358,9 +358,8 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
             fought[r] = SVector::from_fn(|e, _| if e < free { y[e] * self.scales[e] } else { 0.0 });
         }
         let kept = orthogonal_complement(&fought[..n_u], free, free - n_u).map_or(SMatrix::identity(), |basis| basis.transpose());
-        let bordered = front.bordered;
         let mut coupling = StepCoupling { kept, current, target, first: None };
-        coupling.first = Lu::new(self.iteration_matrix(&bordered, Some(&coupling)));
+        coupling.first = Lu::new(self.iteration_matrix(&front.bordered, Some(&coupling)));
         Some(coupling)
     }
 
@@ -402,13 +401,7 @@ impl<R: Model<N, M>, const N: usize, const M: usize> Preview<R, N, M> {
                 Some(lu) => (lu, self.robot.newton_residual(&x, &a, z, &trig)),
                 None => {
                     let system = self.robot.newton_system(&x, &a, c_v, c_a, z, &trig);
-                    let mut rows = SMatrix::<f64, N, N>::zeros();
-                    for (e, &k) in self.roles.elastic().iter().enumerate() {
-                        rows.set_row(e, &system.newton_matrix.row(k));
-                    }
-                    for i in 0..M {
-                        rows.set_row(N - M + i, &system.dz_dq_a.row(i));
-                    }
+                    let rows = elastic_and_output_rows(&self.roles, &system.newton_matrix, &system.dz_dq_a);
                     let matrix = self.iteration_matrix(&rows, coupling);
                     if !matrix.iter().all(|v| v.is_finite()) {
                         return Err(StepError::NotFinite { t, what: "model evaluation" });
