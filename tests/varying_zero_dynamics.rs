@@ -83,7 +83,7 @@ fn different_counts_at_the_ends_name_where_the_count_changes() {
     assert!(error.to_string().contains("a rest-to-rest stable inversion does not exist"), "{error}");
 }
 
-/// The preview solver's step fails when its look-ahead (P = 415 samples for
+/// The preview solver's step fails when its look-ahead (P = 277 samples for
 /// the +67 1/s zero) reaches the configurations where the zero is lost,
 /// before the tool moves (its linearisation along the look-ahead fails
 /// there; with the start's alone it went on to t = 0.05 s): the message
