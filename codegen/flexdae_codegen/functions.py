@@ -135,7 +135,7 @@ def _model_functions(d: Derivation, fn) -> list[ModelFunction]:
     # of its exact slopes: the preview's linearisation along its look-ahead.
     # The actuated rows are structural zeros, left uncomputed (on industrial6
     # the look-ahead's model took 49.6 against 55.4 us a step so; the same
-    # rows from the Newton-Euler residual with cos and sin inputs, 59.9).
+    # rows in the Newton functions' form, cos and sin as inputs, 59.9).
     motors = set(motor_rows(d))
     elastic = ca.vertcat(*(ca.SX(1, 1) if k in motors else residual[k] for k in range(residual.numel())))
     return [
