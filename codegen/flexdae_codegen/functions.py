@@ -138,6 +138,14 @@ def _model_functions(d: Derivation, fn) -> list[ModelFunction]:
     # rows in the Newton functions' form, cos and sin as inputs, 59.9).
     motors = set(motor_rows(d))
     elastic = ca.vertcat(*(ca.SX(1, 1) if k in motors else residual[k] for k in range(residual.numel())))
+    # One Jacobian in (a_a, v_a, q_a), split: its rows are fewer than its
+    # columns, and CasADi takes it in reverse, one sweep a row for all three
+    # slopes. On industrial6: 19417 instructions, as many as six explicit
+    # reverse sweeps (jtimes), against 36161 for the three Jacobians apart;
+    # 12697 emitted assignments against 21249, and the preview step's median
+    # 29.4-29.8 against 35.5-36.7 us (make bench-preview, alternating).
+    n = d.q_a.numel()
+    slopes = ca.jacobian(elastic, ca.vertcat(d.a_a, d.v_a, d.q_a))
     return [
         fn("mass_matrix", [d.q_a], ["q_a"], [d.mass_matrix], ["m_a"],
            "Arm inertia matrix `M_a(q_a)`."),
@@ -155,7 +163,7 @@ def _model_functions(d: Derivation, fn) -> list[ModelFunction]:
            "Jacobians of the arm residual with respect to `q_a, q_m, v_a, v_m` "
            "(the one with respect to `a_a` is `M_a`)."),
         fn("elastic_slopes", state + [d.a_a], state_names + ["a_a"],
-           [elastic, ca.jacobian(elastic, d.a_a), ca.jacobian(elastic, d.v_a), ca.jacobian(elastic, d.q_a)],
+           [elastic, slopes[:, :n], slopes[:, n:2 * n], slopes[:, 2 * n:]],
            ["r", "m_a", "dr_dv_a", "dr_dq_a"],
            "The elastic rows (of the DOFs no motor drives; the actuated rows zero) of the "
            "arm residual and of its exact slopes `M_a`, `dr/dv_a`, `dr/dq_a`."),
