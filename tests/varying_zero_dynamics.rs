@@ -164,7 +164,7 @@ fn a_path_near_a_singular_configuration_is_named_with_its_fast_motor() {
 /// rad, from a sweep of random circles; unstable pair of 576 1/s at the
 /// start) the preview that kept the start's linearisation let its motion run
 /// away and stopped at t = 0.76 s; along the path its torque stays within
-/// some 1 N m of the offline solution's (measured 0.93 N m of 6637 N m), and
+/// some 1 N m of the offline solution's (measured 1.02 N m of 6637 N m), and
 /// under the motor PID (`flexdae demo-industrial`) it tracks to 1.1e-4 mm
 /// (3e-6 mm with the look-ahead of a decay of 1e6).
 #[test]

@@ -108,12 +108,14 @@ fn a_failed_preview_step_changes_nothing() {
 /// the causal step, and its look-ahead takes the rest path's speed and
 /// acceleration for its linearisation points by first and second
 /// differences. Second differences over the peak on the 20 mm move at BDF
-/// 2, measured: from positions 2.6e-4, 1.4e-4 and 9.6e-4 at 0.5, 0.25 and
+/// 2, measured: from positions 2.6e-4, 1.4e-4 and 9.2e-4 at 0.5, 0.25 and
 /// 0.125 ms (1.3e-2 at 0.25 ms with absolute positions in the step; 1.24e-3
 /// at 0.125 ms with the points from the steps' BDF differences); at 0.125 ms from
 /// the moves ([`Preview::step_by`]), which carry no positions' rounding,
-/// 2.6e-4, and at the default order there, BDF 3 ([`default_order`]),
-/// 7.1e-4.
+/// 2.0e-4, and at the default order there, BDF 3 ([`default_order`]),
+/// 5.9e-4. Changes to the look-ahead's rounding alone (the order of its
+/// sums) have moved these between 9.2e-4 and 9.7e-4 from positions at
+/// 0.125 ms, and between 1.6e-4 and 2.6e-4 from the moves.
 #[test]
 fn the_preview_torque_is_smooth() {
     use flexdae_inversion::run_preview;
