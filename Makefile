@@ -4,11 +4,12 @@ PYTHON ?= python3
 VENV := .venv
 SPECS := $(sort $(wildcard robot-specs/*.yaml))
 
-.PHONY: help venv generate generate-all import-ur5 check-generated python c-lib check-c-header test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
+.PHONY: help venv generate generate-all remove import-ur5 check-generated python c-lib check-c-header test lint demo demo-industrial bench bench-million bench-preview bench-peer bench-horizon-peer
 
 help:
 	@echo "make generate ROBOT=robot-specs/<name>.yaml   regenerate one robot crate into generated/<name>/"
 	@echo "make generate-all                              regenerate every robot in robot-specs/"
+	@echo "make remove ROBOT=<name>                       remove a generated robot (not one of robot-specs/) and its registry entry"
 	@echo "make check-generated                           regenerate into a scratch folder and diff with generated/"
 	@echo "make python [PROFILE=debug]                    the Python package flexdae into .venv (then: .venv/bin/python -c 'import flexdae')"
 	@echo "make c-lib ROBOT=<name>                        a generated robot's C library and header (target/c/<name>/)"
@@ -36,6 +37,13 @@ generate: venv
 
 generate-all: venv
 	@for spec in $(SPECS); do codegen/generate.sh "$$spec" generated || exit 1; done
+
+# A generated robot out of generated/ and its registry (the ones of
+# robot-specs/ stay: the tests and demos use them).
+remove:
+	@if [ -z "$(ROBOT)" ]; then echo "usage: make remove ROBOT=<name>" >&2; exit 2; fi
+	@if [ -f "robot-specs/$(ROBOT).yaml" ]; then echo "$(ROBOT) is a robot of robot-specs/: the tests and demos use it" >&2; exit 2; fi
+	cargo run --quiet --release -p flexdae-emit -- --remove "$(ROBOT)" --out generated
 
 # Robot descriptions of example-robot-data (PyPI, installed into the venv).
 ROBOT_DESCRIPTIONS = $$($(VENV)/bin/python -c "import pathlib, pinocchio; print(pathlib.Path(pinocchio.__file__).parents[4] / 'share/example-robot-data/robots')")

@@ -6,6 +6,10 @@
 //! `flexdae-emit --c-api generated/<name> --out DIR`: the robot's C library
 //! crate and header ([`c_api`]).
 //!
+//! `flexdae-emit --remove NAME --out DIR`: remove the robot crate `DIR/NAME/`
+//! and rewrite the registry without it (a folder deleted by hand leaves the
+//! registry naming a crate that is gone, and no cargo command then runs).
+//!
 //! `flexdae-emit --spec SPEC.yaml [--display NAME]`: the spec validated, as
 //! canonical JSON for the Python stage ([`spec_json`]); its problems on
 //! stderr, `NAME: field.path: what`, and exit code 2.
@@ -22,7 +26,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 fn usage() -> String {
-    "usage: flexdae-emit IR.json --out DIR, flexdae-emit --c-api generated/<name> --out DIR, or flexdae-emit --spec SPEC.yaml [--display NAME]".to_owned()
+    "usage: flexdae-emit IR.json --out DIR, flexdae-emit --c-api generated/<name> --out DIR, flexdae-emit --remove NAME --out DIR, or flexdae-emit --spec SPEC.yaml [--display NAME]".to_owned()
 }
 
 /// What to write.
@@ -31,6 +35,8 @@ enum Job {
     Robot { ir: PathBuf, out: PathBuf },
     /// The C library of a generated robot crate.
     CLibrary { robot: PathBuf, out: PathBuf },
+    /// A robot crate removed, and the registry rewritten without it.
+    Remove { name: String, out: PathBuf },
     /// A spec, validated, as canonical JSON; `display` names it in messages.
     Spec { path: PathBuf, display: Option<String> },
 }
@@ -39,6 +45,7 @@ fn parse_args() -> Result<Job, String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.as_slice() {
         [c, robot, flag, out] if c == "--c-api" && flag == "--out" => Ok(Job::CLibrary { robot: robot.into(), out: out.into() }),
+        [r, name, flag, out] if r == "--remove" && flag == "--out" => Ok(Job::Remove { name: name.clone(), out: out.into() }),
         [ir, flag, out] if flag == "--out" => Ok(Job::Robot { ir: ir.into(), out: out.into() }),
         [s, path] if s == "--spec" => Ok(Job::Spec { path: path.into(), display: None }),
         [s, path, d, display] if s == "--spec" && d == "--display" => Ok(Job::Spec { path: path.into(), display: Some(display.clone()) }),
@@ -104,10 +111,33 @@ fn registry_entries(out: &Path) -> Result<Vec<Entry>, String> {
     Ok(entries)
 }
 
+/// Rewrite the registry crate `out/all-robots/` from every `out/*/robot.json`;
+/// its entries.
+fn write_registry(out: &Path) -> Result<Vec<Entry>, String> {
+    let entries = registry_entries(out)?;
+    let registry = [("Cargo.toml", robot_crate::registry_cargo_toml(&entries)), ("src/lib.rs", robot_crate::registry_lib_rs(&entries)?)];
+    write_crate(&out.join(REGISTRY_DIR), &registry)?;
+    Ok(entries)
+}
+
+/// Remove the robot crate `out/<name>/` and rewrite the registry without it.
+fn remove(name: &str, out: &Path) -> Result<(), String> {
+    let folder = out.join(name);
+    let plain = !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !plain || !folder.join("robot.json").is_file() {
+        return Err(format!("{}: not a generated robot crate (no robot.json there)", folder.display()));
+    }
+    fs::remove_dir_all(&folder).map_err(|e| format!("cannot remove {}: {e}", folder.display()))?;
+    let entries = write_registry(out)?;
+    println!("{name}: removed {}, registry of {} robots", folder.display(), entries.len());
+    Ok(())
+}
+
 fn run() -> Result<(), String> {
     let (ir_path, out) = match parse_args()? {
         Job::Robot { ir, out } => (ir, out),
         Job::CLibrary { robot, out } => return c_library(&robot, &out),
+        Job::Remove { name, out } => return remove(&name, &out),
         Job::Spec { .. } => return Err(usage()),
     };
     let text = fs::read_to_string(&ir_path).map_err(|e| format!("{}: {e}", ir_path.display()))?;
@@ -125,9 +155,7 @@ fn run() -> Result<(), String> {
     fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     write_crate(&out.join(&robot.name), &files)?;
 
-    let entries = registry_entries(&out)?;
-    let registry = [("Cargo.toml", robot_crate::registry_cargo_toml(&entries)), ("src/lib.rs", robot_crate::registry_lib_rs(&entries)?)];
-    write_crate(&out.join(REGISTRY_DIR), &registry)?;
+    let entries = write_registry(&out)?;
     let lines: usize = files.iter().map(|(_, f)| f.lines().count()).sum();
     println!("{}: wrote {}/{} ({lines} lines, {} functions), registry of {} robots", robot.name, out.display(), robot.name, doc.functions.len(), entries.len());
     Ok(())
@@ -159,5 +187,43 @@ fn main() -> ExitCode {
             eprintln!("flexdae-emit: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scratch folder holding copies of two generated robots' entries.
+    fn two_robots(tag: &str) -> PathBuf {
+        let out = std::env::temp_dir().join(format!("flexdae-emit-{tag}-{}", std::process::id()));
+        let generated = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../generated");
+        for name in ["planar5dof", "spatial3r"] {
+            fs::create_dir_all(out.join(name)).unwrap();
+            fs::copy(generated.join(name).join("robot.json"), out.join(name).join("robot.json")).unwrap();
+        }
+        write_registry(&out).unwrap();
+        out
+    }
+
+    #[test]
+    fn a_removed_robot_leaves_the_folder_and_the_registry() {
+        let out = two_robots("remove");
+        remove("spatial3r", &out).unwrap();
+        assert!(!out.join("spatial3r").exists() && out.join("planar5dof/robot.json").is_file());
+        let registry = fs::read_to_string(out.join(REGISTRY_DIR).join("Cargo.toml")).unwrap();
+        assert!(registry.contains("planar5dof") && !registry.contains("spatial3r"), "{registry}");
+        fs::remove_dir_all(&out).unwrap();
+    }
+
+    #[test]
+    fn only_a_robot_crate_is_removed() {
+        let out = two_robots("refuse");
+        for name in ["all-robots", "../planar5dof", "missing", ""] {
+            let refused = remove(name, &out).unwrap_err();
+            assert!(refused.contains("not a generated robot crate"), "{name}: {refused}");
+        }
+        assert!(out.join("planar5dof/robot.json").is_file() && out.join(REGISTRY_DIR).join("Cargo.toml").is_file());
+        fs::remove_dir_all(&out).unwrap();
     }
 }
