@@ -19,7 +19,7 @@ help:
 	@echo "make test                                      the whole test suite (what CI runs)"
 	@echo "make bench                                     criterion benchmarks of every generated robot"
 	@echo "make bench-million                             one million feedforward steps, each timed (out/million/report.json)"
-	@echo "make bench-preview                             the preview solver's step over demo-industrial's circle, five runs"
+	@echo "make bench-preview [EXPERIMENT=..]             the preview solver's step over demo-industrial's circle (or an industrial6 experiment's), five runs"
 	@echo "make bench-peer [SPEC=..] [TOL=..]             flexdae's step beside CasADi's fast_newton in C"
 	@echo "make bench-horizon-peer SPEC=.. REFERENCE=..   flexdae's noncausal solve beside CasADi's newton on the same window"
 
@@ -118,8 +118,9 @@ bench:
 bench-million:
 	cargo bench -p flexdae-benches --bench million_steps
 
-# The preview solver's step over the whole circle of demo-industrial, five runs:
-# per run the median, p99 and maximum, and the maximum of each sample's fastest run.
+# The preview solver's step over the whole circle of demo-industrial (or of
+# the industrial6 experiment file EXPERIMENT), five runs: per run the median,
+# p99 and maximum, and the maximum of each sample's fastest run.
 bench-preview:
 	cargo bench -p flexdae-benches --bench preview_steps
 

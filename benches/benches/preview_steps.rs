@@ -6,7 +6,8 @@
 //! samples in each run: the machine's jitter, not the work. So it also
 //! reports, for each sample, the fastest of its `RUNS` timings, and the
 //! maximum of those over the path: the slowest step's own work.
-//! `make bench-preview`; not part of the test run.
+//! `make bench-preview [EXPERIMENT=file]`: another industrial6 experiment
+//! file instead (its circle and settle time); not part of the test run.
 
 use flexdae_industrial6::Industrial6;
 use flexdae_inversion::Preview;
@@ -30,7 +31,9 @@ fn sorted(values: &[f64]) -> Vec<f64> {
 }
 
 fn main() {
-    let experiment = InversionExperiment::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/industrial.yaml")).expect("experiment file");
+    let file = std::env::var_os("EXPERIMENT").map_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/industrial.yaml"), Into::into);
+    let experiment = InversionExperiment::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    assert!(experiment.robot.file_stem().is_some_and(|s| s == "industrial6"), "{}: its robot must be industrial6.yaml", file.display());
     let robot = Industrial6::nominal();
     let (guess, path, map) = setup(&experiment, &robot).expect("the circle");
     let h = experiment.h;
