@@ -322,8 +322,8 @@ impl<const N: usize> Lookahead<N> {
             for r in 0..n_u {
                 self.value[r] += drive[r];
             }
-            // kept from aligning each substitution, made unit once: half the
-            // passes over the rows (make bench-preview: 8 % less CPU time)
+            // kept from aligning each substitution, made unit once: for two
+            // rows four passes over them instead of six
             orthogonalise::<N>(&mut self.work, &mut self.value, n_u);
         }
         normalise(&mut self.work, &mut self.value, n_u);
@@ -367,29 +367,28 @@ fn substitute<const N: usize>(rows: &mut [f64], (unstable, depth): (usize, usize
 }
 
 /// Rows orthogonal to the rows before them (Gram-Schmidt without the unit
-/// lengths, `unstable` of them), the values along; all rescaled together
-/// where the first row's length leaves `1e-100 .. 1e100`.
+/// lengths, `unstable` of them), the values along; a row whose length leaves
+/// `1e-100 .. 1e100` made unit (each on its own: over a long look-ahead
+/// the rows of fast and slow roots grow apart by hundreds of decades).
 fn orthogonalise<const N: usize>(rows: &mut [f64], value: &mut [f64], unstable: usize) {
     let width = rows.len() / unstable.max(1);
-    let first = dot(&rows[..width], &rows[..width]);
-    let mut lengths = [first; N];
-    for r in 1..unstable {
+    let mut lengths = [0.0; N];
+    for r in 0..unstable {
+        let (before, after) = rows.split_at_mut(r * width);
+        let current = &mut after[..width];
         for s in 0..r {
-            let (before, after) = rows.split_at_mut(r * width);
-            let (earlier, current) = (&before[s * width..(s + 1) * width], &mut after[..width]);
+            let earlier = &before[s * width..(s + 1) * width];
             let d = dot(earlier, current) / lengths[s];
             current.iter_mut().zip(earlier).for_each(|(v, w)| *v -= d * w);
             value[r] -= d * value[s];
         }
-        if r + 1 < unstable {
-            let row = &rows[r * width..(r + 1) * width];
-            lengths[r] = dot(row, row);
+        lengths[r] = dot(current, current);
+        if !(1e-200..=1e200).contains(&lengths[r]) {
+            let scale = 1.0 / lengths[r].sqrt();
+            current.iter_mut().for_each(|v| *v *= scale);
+            value[r] *= scale;
+            lengths[r] = dot(current, current);
         }
-    }
-    if !(1e-200..=1e200).contains(&first) {
-        let scale = 1.0 / first.sqrt();
-        rows.iter_mut().for_each(|v| *v *= scale);
-        value[..unstable].iter_mut().for_each(|v| *v *= scale);
     }
 }
 
@@ -448,6 +447,28 @@ mod tests {
         assert!(k.rows(3, 2).amax() == 0.0 && k.columns(2, 3).amax() == 0.0);
         // dependent vectors do not span enough
         assert!(orthogonal_complement(&[v[0], v[0] * 2.0], 5, 3).is_none());
+    }
+
+    /// Rows that grow apart by thousands of decades over a sweep stay
+    /// representable: each is rescaled on its own (with one scale for all,
+    /// the slower row fell below the smallest double and came out NaN).
+    #[test]
+    fn rows_growing_apart_keep_their_directions() {
+        let width = 6;
+        let mut rows: Vec<f64> = (0..2 * width).map(|i| ((i * 7 + 3) % 11) as f64 - 5.0).collect();
+        let mut value = [1.0, -2.0];
+        for _ in 0..1000 {
+            rows[..width].iter_mut().for_each(|v| *v *= 1e3);
+            rows[width..].iter_mut().for_each(|v| *v *= 1e-3);
+            value[0] *= 1e3;
+            value[1] *= 1e-3;
+            orthogonalise::<4>(&mut rows, &mut value, 2);
+        }
+        normalise(&mut rows, &mut value, 2);
+        let (first, second) = rows.split_at(width);
+        assert!(rows.iter().chain(&value).all(|v| v.is_finite()), "{rows:?} {value:?}");
+        assert!((dot(first, first) - 1.0).abs() < 1e-14 && (dot(second, second) - 1.0).abs() < 1e-14);
+        assert!(dot(first, second).abs() < 1e-14);
     }
 
     /// The unit vectors' remaining lengths must follow every vector taken:

@@ -207,7 +207,7 @@ mod tests {
     }
 
     #[test]
-    fn a_removed_robot_leaves_the_folder_and_the_registry() {
+    fn a_removed_robot_is_gone_from_the_folder_and_the_registry() {
         let out = two_robots("remove");
         remove("spatial3r", &out).unwrap();
         assert!(!out.join("spatial3r").exists() && out.join("planar5dof/robot.json").is_file());
