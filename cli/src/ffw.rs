@@ -9,7 +9,7 @@ use flexdae_model::{Model, State};
 use flexdae_robots::RobotVisitor;
 use flexdae_sim::analysis::{ZeroDynamicsError, decoupling, frequency_hz, lost_directions, zero_dynamics};
 use flexdae_sim::reference::{Reference, read_reference};
-use flexdae_sim::smoothness::rough_samples;
+use flexdae_sim::smoothness::{rough_samples, roughest_near};
 use flexdae_solver::{Options, RowRoles, Solution, Startup, StepError, TrajectoryError, initial_state_at_rest, solve_trajectory};
 use flexdae_spec::MotorLimits;
 use nalgebra::SVector;
@@ -36,20 +36,69 @@ fn solution_csv<const N: usize, const M: usize>(t: &[f64], u: &[SVector<f64, M>]
 
 /// Write the output CSV (the error names the file), and give the peak
 /// torque and where the feedforward exceeds the spec's motor limits.
-fn write_solution<const N: usize, const M: usize>(request: &Request<'_>, t: &[f64], u: &[SVector<f64, M>], states: &[State<N, M>]) -> Result<String, String> {
+fn write_solution<const N: usize, const M: usize>(
+    request: &Request<'_>,
+    reference: &ReferenceSamples<'_, M>,
+    t: &[f64],
+    u: &[SVector<f64, M>],
+    states: &[State<N, M>],
+) -> Result<String, String> {
     std::fs::write(request.out, solution_csv(t, u, states)).map_err(|e| format!("{}: {e}", request.out.display()))?;
-    Ok(peak_torque(t, u) + &limit_warnings(&request.limits, t, u, states))
+    Ok(peak_torque(t, u, reference) + &limit_warnings(&request.limits, t, u, states))
 }
+
+/// The reference's samples as the solvers take them (offsets from
+/// `--reference-origin`, or absolute), which outputs are angles, the time
+/// of the first sample and the sample time.
+struct ReferenceSamples<'a, const M: usize> {
+    z: &'a [SVector<f64, M>],
+    angle_output: [bool; M],
+    t0: f64,
+    h: f64,
+}
+
+/// How many times its output's typical a fourth difference of the
+/// reference must be for the peak torque to be said to follow it: the
+/// paper's circle (its snap jumps) reaches 3 (`smoothness` tests), steps in
+/// the jerk on a 15-DOF arm's circle 20 to 48 (and 2.4e6 N m).
+const STANDS_OUT: f64 = 10.0;
+
+/// Samples around the peak torque's time searched: the BDF stencil's reach
+/// at order 4.
+const PEAK_REACH: usize = 8;
 
 /// The largest torque of any motor, which one and when: exact tracking can
 /// ask for a torque no motor has (1.35e6 N m at BDF 2 on one of industrial6's
-/// random circles, while the tool met the path; see the README).
-fn peak_torque<const M: usize>(t: &[f64], u: &[SVector<f64, M>]) -> String {
+/// random circles, while the tool met the path; see the README); and the
+/// reference's sample near it that stands out, if one does.
+fn peak_torque<const M: usize>(t: &[f64], u: &[SVector<f64, M>], reference: &ReferenceSamples<'_, M>) -> String {
     let peak =
         u.iter().enumerate().flat_map(|(k, u)| u.iter().enumerate().map(move |(j, v)| (v.abs(), j, k))).fold((0.0, 0, 0), |a, b| if b.0 > a.0 { b } else { a });
     match peak {
-        (value, j, k) if value > 0.0 => format!("; peak torque {value:.4e} N m (motor {}, t = {:.4} s)", j + 1, t[k]),
+        (value, j, k) if value > 0.0 => format!("; peak torque {value:.4e} N m (motor {}, t = {:.4} s)", j + 1, t[k]) + &reference.standing_out_near(t[k]),
         _ => String::new(),
+    }
+}
+
+impl<const M: usize> ReferenceSamples<'_, M> {
+    /// Where the reference's fourth difference stands out within
+    /// [`PEAK_REACH`] samples of time `t`, as a note (empty if nowhere).
+    fn standing_out_near(&self, t: f64) -> String {
+        let at = ((t - self.t0) / self.h).round();
+        if self.z.is_empty() || !(-(PEAK_REACH as f64)..=(self.z.len() - 1 + PEAK_REACH) as f64).contains(&at) {
+            return String::new();
+        }
+        let index = at.clamp(0.0, (self.z.len() - 1) as f64) as usize;
+        match roughest_near(self.z, &self.angle_output, index, PEAK_REACH) {
+            Some(r) if r.fourth_difference > STANDS_OUT * r.typical => format!(
+                ", where the reference's fourth difference stands out: z{} at t = {:.4} s, {:.0} times its typical (a step in its jerk \
+                 or a kink in its acceleration, whose exact inverse is an impulse; a reference smooth to its fourth derivative lowers the peak)",
+                r.output + 1,
+                self.t0 + r.index as f64 * self.h,
+                r.fourth_difference / r.typical
+            ),
+            _ => String::new(),
+        }
     }
 }
 
@@ -206,11 +255,13 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(
     z: SampledReference<'_, M>,
     x0: &State<N, M>,
 ) -> Result<String, String> {
+    let angle_output = RowRoles::of::<R>().map_or([false; M], |roles| roles.angle_output);
+    let samples = ReferenceSamples { z: z.offsets, angle_output, t0: reference.t[0], h: request.h };
     if request.noncausal.is_some() || request.preview.is_some() {
         let (order, note) = stable_inversion_order(robot, request, x0)?;
         let summary = match (&request.noncausal, request.preview) {
-            (Some(options), _) => noncausal(robot, request, order, z, x0, options),
-            (None, look_ahead) => preview(robot, request, order, z, x0, look_ahead.flatten()),
+            (Some(options), _) => noncausal(robot, (request, &samples), order, z, x0, options),
+            (None, look_ahead) => preview(robot, (request, &samples), order, z, x0, look_ahead.flatten()),
         };
         // the order's note goes with a failure too, after the file: the failure is that order's
         let file = format!("{}: ", request.reference.display());
@@ -226,7 +277,7 @@ fn solve<const N: usize, const M: usize, R: Model<N, M>>(
         return Err(format!("{}: {why}", request.reference.display()));
     }
     // the rest state names the frame: only the moves between samples enter the steps
-    causal(robot, request, reference.t[0], z.offsets, x0)
+    causal(robot, (request, &samples), x0)
 }
 
 /// Why no causal feedforward exists from the rest state `x0`: its unstable
@@ -354,15 +405,13 @@ pub fn preview_failure<const N: usize, const M: usize, R: Model<N, M>>(
 /// The causal feedforward, step by step from `t0`.
 fn causal<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
-    request: &Request<'_>,
-    t0: f64,
-    z: &[SVector<f64, M>],
+    (request, reference): (&Request<'_>, &ReferenceSamples<'_, M>),
     x0: &State<N, M>,
 ) -> Result<String, String> {
     let mut options = Options { startup: request.startup, ..Options::default() };
     options.newton.tolerance = request.tolerance;
-    let result = solve_trajectory(robot.clone(), request.h, request.order.unwrap_or(1), *x0, t0, z, options);
-    let write = |solution: &Solution<N, M>| write_solution(request, &solution.t, &solution.u, &solution.states);
+    let result = solve_trajectory(robot.clone(), request.h, request.order.unwrap_or(1), *x0, reference.t0, reference.z, options);
+    let write = |solution: &Solution<N, M>| write_solution(request, reference, &solution.t, &solution.u, &solution.states);
     match result {
         Ok(solution) => {
             let warnings = write(&solution)?;
@@ -475,7 +524,7 @@ fn stable_inversion_order<const N: usize, const M: usize, R: Model<N, M>>(
 /// `flexdae ffw --noncausal`: the whole window at once.
 fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
-    request: &Request<'_>,
+    (request, reference): (&Request<'_>, &ReferenceSamples<'_, M>),
     order: usize,
     z: SampledReference<'_, M>,
     x0: &State<N, M>,
@@ -499,7 +548,7 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
         .map_err(|e| format!("{}: {}", request.reference.display(), noncausal_failure(robot, x0, (&z.outputs(), request.h), (order, may_fall_back), &e)))?;
     let note = fell_back.map_or_else(String::new, |(order, e)| format!("BDF {order}: {e}; so BDF {A_STABLE_ORDER}: "));
     let seconds = started.elapsed().as_secs_f64();
-    let warnings = write_solution(request, &solution.t, &solution.u, &solution.states)?;
+    let warnings = write_solution(request, reference, &solution.t, &solution.u, &solution.states)?;
     let rates: Vec<String> = solution.unstable_rates.iter().map(|r| format!("{r:.1}")).collect();
     let damped = if solution.damped_zeros.is_empty() {
         String::new()
@@ -525,7 +574,7 @@ fn noncausal<const N: usize, const M: usize, R: Model<N, M>>(
 /// `-P h` (at rest) to `P h` past the reference's end, each step timed.
 fn preview<const N: usize, const M: usize, R: Model<N, M>>(
     robot: &R,
-    request: &Request<'_>,
+    (request, reference): (&Request<'_>, &ReferenceSamples<'_, M>),
     order: usize,
     z: SampledReference<'_, M>,
     x0: &State<N, M>,
@@ -542,7 +591,7 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
         Ok(run) => run,
         Err(PreviewRunError::Setup(e)) => return Err(e.to_string()),
         Err(PreviewRunError::Step { partial, error }) => {
-            write_solution(request, &partial.t, &partial.u, &partial.states)?;
+            write_solution(request, reference, &partial.t, &partial.u, &partial.states)?;
             return Err(format!(
                 "{}: {} (the {} samples before it are in {}); where the internal dynamics change much along the path (an \
                  unstable zero moving towards the imaginary axis) the preview solver can fail: --noncausal solves the whole path",
@@ -555,7 +604,7 @@ fn preview<const N: usize, const M: usize, R: Model<N, M>>(
     };
     let PreviewRun { preview: p, t, u, states, step_seconds: mut times, unbalanced_deflection } = run;
     let t0 = t[0];
-    let warnings = write_solution(request, &t, &u, &states)?;
+    let warnings = write_solution(request, reference, &t, &u, &states)?;
     times.sort_by(f64::total_cmp);
     let quantile = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize] * 1e6;
     let angle_output = RowRoles::<N, M>::of::<R>().map_or([false; M], |roles| roles.angle_output);

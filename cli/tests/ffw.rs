@@ -343,6 +343,31 @@ fn exceeded_motor_limits_are_reported() {
     assert!(message.contains(&format!("; peak torque {largest:.4e} N m (motor 2, t = ")), "{message}");
 }
 
+/// Steps in the reference's jerk (an extra move in x whose jerk is +J, -J,
+/// +J from t = 0.1 to 0.18 s, then zero) are not rough enough to refuse, but
+/// the torque's peak follows one of them, and the summary says where the
+/// reference stands out; the smooth move gets no such note.
+#[test]
+fn a_peak_torque_at_a_step_in_the_jerk_names_it() {
+    let scratch_dir = scratch("jerk");
+    let dir = scratch_dir.path();
+    let smooth = reference(0.001, 300, false);
+    let (output, _) = ffw(dir, &smooth, "0.001", &[]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(!String::from_utf8_lossy(&output.stdout).contains("stands out"), "{}", String::from_utf8_lossy(&output.stdout));
+    let mut lines = smooth.lines();
+    let mut stepped = format!("{}\n", lines.next().unwrap());
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let ramp = |from: f64| (v[0] - from).max(0.0).powi(3) / 6.0;
+        stepped += &format!("{},{},{}\n", v[0], v[1] + 200.0 * (ramp(0.1) - 2.0 * ramp(0.12) + 2.0 * ramp(0.16) - ramp(0.18)), v[2]);
+    }
+    let (output, _) = ffw(dir, &stepped, "0.001", &[]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let message = String::from_utf8_lossy(&output.stdout);
+    assert!(message.contains("where the reference's fourth difference stands out: z1 at t = 0.1"), "{message}");
+}
+
 /// `--parameters P.json` gives the feedforward of the spec with those values
 /// written into it, to the bit; the standard deviations are optional.
 #[test]

@@ -50,18 +50,9 @@ pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool
     if z.len() < 5 {
         return Vec::new();
     }
-    let scale = z.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
-    // the rounding of the reference itself, through the stencil 1 -4 6 -4 1
-    let floor = 16.0 * 8.0 * f64::EPSILON * scale;
     let mut rough = Vec::new();
     for (output, &angle) in angle_output.iter().enumerate() {
-        let d4: Vec<f64> = series(z, output, angle).windows(5).map(|w| (w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]).abs()).collect();
-        let mut sorted = d4.clone();
-        sorted.sort_by(f64::total_cmp);
-        // the 95th percentile, at least IGNORED_LARGEST below the top (a short
-        // path would otherwise take a glitch's own footprint for typical)
-        let skip = (sorted.len() / 20).max(IGNORED_LARGEST);
-        let typical = sorted[(sorted.len() - 1).saturating_sub(skip)].max(floor);
+        let (d4, typical) = fourth_differences(z, output, angle);
         for (k, value) in d4.iter().enumerate() {
             if *value > ROUGHNESS_FACTOR * typical {
                 rough.push(RoughSample { index: k + 2, output, fourth_difference: *value, typical });
@@ -70,6 +61,43 @@ pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool
     }
     rough.sort_by(|a, b| (b.fourth_difference / b.typical).total_cmp(&(a.fourth_difference / a.typical)));
     rough
+}
+
+/// Of the samples within `reach` of sample `index`, the one whose fourth
+/// difference stands out most against its output's typical: what a torque
+/// peak there follows. `None` with fewer than five samples.
+pub fn roughest_near<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool; M], index: usize, reach: usize) -> Option<RoughSample> {
+    if z.len() < 5 {
+        return None;
+    }
+    let (from, to) = (index.saturating_sub(reach).max(2), (index + reach).min(z.len() - 3));
+    let mut roughest: Option<RoughSample> = None;
+    for (output, &angle) in angle_output.iter().enumerate() {
+        let (d4, typical) = fourth_differences(z, output, angle);
+        for k in from..=to {
+            let sample = RoughSample { index: k, output, fourth_difference: d4[k - 2], typical };
+            if roughest.is_none_or(|r| sample.fourth_difference / typical > r.fourth_difference / r.typical) {
+                roughest = Some(sample);
+            }
+        }
+    }
+    roughest
+}
+
+/// The centred fourth differences of output `output` (of samples `2 ..
+/// len - 2`, at least five samples) and what the path typically has: their
+/// 95th percentile, at least [`IGNORED_LARGEST`] below the top (a short
+/// path would otherwise take a glitch's own footprint for typical), or the
+/// reference's own rounding through the stencil 1 -4 6 -4 1.
+fn fourth_differences<const M: usize>(z: &[SVector<f64, M>], output: usize, angle: bool) -> (Vec<f64>, f64) {
+    let scale = z.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
+    let floor = 16.0 * 8.0 * f64::EPSILON * scale;
+    let d4: Vec<f64> = series(z, output, angle).windows(5).map(|w| (w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]).abs()).collect();
+    let mut sorted = d4.clone();
+    sorted.sort_by(f64::total_cmp);
+    let skip = (sorted.len() / 20).max(IGNORED_LARGEST);
+    let typical = sorted[(sorted.len() - 1).saturating_sub(skip)].max(floor);
+    (d4, typical)
 }
 
 #[cfg(test)]
@@ -102,6 +130,30 @@ mod tests {
             let rough = rough_samples(&glitched, &[false; 2]);
             assert!(rough.first().is_some_and(|r| r.index == at && r.output == 0), "{size}: {:?}", rough.first());
         }
+    }
+
+    /// The paper's circle (its snap jumps) has no sample that stands out
+    /// ten times its typical; a step of 500 m/s^3 in the jerk on it stands
+    /// out near the step, not rough enough to refuse.
+    #[test]
+    fn a_step_in_the_jerk_stands_out_where_it_is() {
+        let h = 0.0005;
+        let z = circle(h);
+        let middle = z.len() / 2;
+        let smooth = roughest_near(&z, &[false; 2], middle, z.len()).expect("samples");
+        let step = 900;
+        let jerked: Vec<Vector2<f64>> =
+            z.iter().enumerate().map(|(k, v)| v + Vector2::new(500.0 * (k.saturating_sub(step) as f64 * h).powi(3) / 6.0, 0.0)).collect();
+        let near = roughest_near(&jerked, &[false; 2], step + 3, 4).expect("samples");
+        println!(
+            "paper circle: {:.1} times, jerk step: {:.1} times at sample {}",
+            smooth.fourth_difference / smooth.typical,
+            near.fourth_difference / near.typical,
+            near.index
+        );
+        assert!(smooth.fourth_difference < 10.0 * smooth.typical);
+        assert!(near.fourth_difference > 10.0 * near.typical && near.index.abs_diff(step) <= 2 && near.output == 0);
+        assert!(rough_samples(&jerked, &[false; 2]).is_empty());
     }
 
     #[test]
