@@ -50,9 +50,9 @@ pub fn rough_samples<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool
     if z.len() < 5 {
         return Vec::new();
     }
-    let mut rough = Vec::new();
+    let (mut rough, floor) = (Vec::new(), rounding_floor(z));
     for (output, &angle) in angle_output.iter().enumerate() {
-        let (d4, typical) = fourth_differences(z, output, angle);
+        let (d4, typical) = fourth_differences(z, output, angle, floor);
         for (k, value) in d4.iter().enumerate() {
             if *value > ROUGHNESS_FACTOR * typical {
                 rough.push(RoughSample { index: k + 2, output, fourth_difference: *value, typical });
@@ -71,9 +71,9 @@ pub fn roughest_near<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool
         return None;
     }
     let (from, to) = (index.saturating_sub(reach).max(2), (index + reach).min(z.len() - 3));
-    let mut roughest: Option<RoughSample> = None;
+    let (mut roughest, floor) = (None::<RoughSample>, rounding_floor(z));
     for (output, &angle) in angle_output.iter().enumerate() {
-        let (d4, typical) = fourth_differences(z, output, angle);
+        let (d4, typical) = fourth_differences(z, output, angle, floor);
         for k in from..=to {
             let sample = RoughSample { index: k, output, fourth_difference: d4[k - 2], typical };
             if roughest.is_none_or(|r| sample.fourth_difference / typical > r.fourth_difference / r.typical) {
@@ -84,14 +84,17 @@ pub fn roughest_near<const M: usize>(z: &[SVector<f64, M>], angle_output: &[bool
     roughest
 }
 
+/// The reference's own rounding through the stencil 1 -4 6 -4 1.
+fn rounding_floor<const M: usize>(z: &[SVector<f64, M>]) -> f64 {
+    16.0 * 8.0 * f64::EPSILON * z.iter().fold(1.0_f64, |m, v| m.max(v.amax()))
+}
+
 /// The centred fourth differences of output `output` (of samples `2 ..
 /// len - 2`, at least five samples) and what the path typically has: their
 /// 95th percentile, at least [`IGNORED_LARGEST`] below the top (a short
 /// path would otherwise take a glitch's own footprint for typical), or the
-/// reference's own rounding through the stencil 1 -4 6 -4 1.
-fn fourth_differences<const M: usize>(z: &[SVector<f64, M>], output: usize, angle: bool) -> (Vec<f64>, f64) {
-    let scale = z.iter().fold(1.0_f64, |m, v| m.max(v.amax()));
-    let floor = 16.0 * 8.0 * f64::EPSILON * scale;
+/// rounding `floor`.
+fn fourth_differences<const M: usize>(z: &[SVector<f64, M>], output: usize, angle: bool, floor: f64) -> (Vec<f64>, f64) {
     let d4: Vec<f64> = series(z, output, angle).windows(5).map(|w| (w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]).abs()).collect();
     let mut sorted = d4.clone();
     sorted.sort_by(f64::total_cmp);
